@@ -1,0 +1,42 @@
+# humevo: two commands do all set-up on a fresh machine.
+#   make lab   install the notebook extras into .venv and open the evolution notebook
+#   make test  install the test extras (and Debian's chromium) and run every test
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: lab test lint bench chromium clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(VENV)/.notebook: $(BIN)/python pyproject.toml
+	$(BIN)/pip install --quiet -e '.[notebook]'
+	touch $@
+
+$(VENV)/.test: $(BIN)/python pyproject.toml
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $@ $(VENV)/.notebook
+
+# Browser tests use Debian's chromium, driven by PyPI playwright (never `playwright install`).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { $(SUDO) apt-get update -q && \
+		$(SUDO) DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; }
+
+lab: $(VENV)/.notebook
+	$(BIN)/jupyter lab notebooks/01-evolve.ipynb $(if $(filter 0,$(shell id -u)),--allow-root,)
+
+lint: $(VENV)/.test
+	$(BIN)/ruff check humevo widgets tests benchmarks
+
+test: $(VENV)/.test chromium lint
+	$(BIN)/python -m pytest --nbval-lax
+
+bench: $(VENV)/.test
+	$(BIN)/python benchmarks/bench_mesh.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info
