@@ -1,0 +1,146 @@
+"""Session files: versioned JSON on disk, written atomically (issue 3, "History and sessions")."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import tempfile
+from pathlib import Path
+
+#: Value of the ``"format"`` key that marks a humevo session file.
+FORMAT = "humevo-session"
+#: The newest session format this version of humevo reads and the one it writes.
+VERSION = 1
+
+
+def check_header(data, *, source: str = "session") -> None:
+    """Raise ``ValueError`` unless ``data`` is a session object this humevo can read.
+
+    Parameters
+    ----------
+    data : object
+        A decoded JSON document.
+    source : str
+        Where ``data`` came from, for the error message (usually the file name).
+    """
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise ValueError(
+            f"{source} is not a humevo session: expected a JSON object with "
+            f'"format": "{FORMAT}"'
+        )
+    version = data.get("version")
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+        raise ValueError(
+            f"{source} has an invalid session version {version!r}; expected an integer >= 1"
+        )
+    if version > VERSION:
+        raise ValueError(
+            f"{source} is session version {version}, newer than this humevo reads "
+            f"(<= {VERSION}); upgrade humevo to open it"
+        )
+
+
+def read_session(path) -> dict:
+    """Read and check a session file; nothing on disk is changed.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The session file.
+
+    Returns
+    -------
+    data : dict
+        The decoded session object, header already checked with `check_header`.
+
+    Raises
+    ------
+    ValueError
+        If the file is not valid JSON (for instance truncated), not a session, or from
+        a newer version.
+    OSError
+        If the file cannot be read.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(
+            f"{path} is not valid JSON (truncated or corrupt?): {exc.msg} at line "
+            f"{exc.lineno} column {exc.colno}"
+        ) from None
+    check_header(data, source=str(path))
+    return data
+
+
+def write_json_atomic(path, data) -> None:
+    """Write ``data`` as JSON to ``path`` so that a reader sees the old file or the new one.
+
+    The document is serialised in memory first, written to a temporary file in the same
+    directory (``os.replace`` is atomic only within one file system), flushed, fsynced and
+    renamed over ``path``. If anything fails the temporary file is removed and ``path`` is
+    untouched.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file; its directory must exist.
+    data : object
+        Anything `json.dumps` accepts (NaN and infinity are refused).
+    """
+    path = Path(path)
+    # Serialise before touching the disk: an unserialisable value must not leave debris.
+    text = json.dumps(data, allow_nan=False, separators=(",", ":"))
+    directory = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        # mkstemp makes the file 0600; keep the permissions a reader already relied on.
+        try:
+            mode = stat.S_IMODE(path.stat().st_mode)
+        except FileNotFoundError:
+            mode = 0o644
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    _fsync_directory(directory)
+
+
+def _fsync_directory(directory: Path) -> None:
+    # The rename is durable only once the directory entry is on disk (POSIX); Windows
+    # cannot open directories, and there the rename is as durable as it gets.
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_session(path, data: dict) -> None:
+    """Check the header of a session object and write it atomically to ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file.
+    data : dict
+        A session object, as `humevo.evolution.Evolution.to_dict` returns.
+    """
+    check_header(data, source="data")
+    write_json_atomic(path, data)
