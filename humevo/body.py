@@ -1,0 +1,207 @@
+"""From genomes to placed metaballs: segment scales and hierarchical transforms (eqs. 1-2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .equations import (
+    deformation_attributes,
+    effective_genes,
+    part_primaries,
+    part_scales,
+    posture_angles,
+    segment_scale,
+)
+from .genes import CHEST, DIMENSIONS, LAYER_SLICES, PARTS, POSTURE, SEGMENTS, as_genomes
+from .model import Model, default_model
+
+_SEG_SLICE = LAYER_SLICES["segment"]
+_PART_SLICE = LAYER_SLICES["part"]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Bodies:
+    """Placed bodies of a population: every array has a leading population axis N.
+
+    Attributes
+    ----------
+    joints : ndarray of shape (N, S, 3)
+        World position of each segment's joint (pivot), metres.
+    world_from_segment : ndarray of shape (N, S, 3, 3)
+        Rotation of each segment's frame.
+    segment_scale : ndarray of shape (N, S, 3)
+        Scale of each segment along its local x, y, z.
+    centers : ndarray of shape (N, B, 3)
+        Metaball centres.
+    local_from_world : ndarray of shape (N, B, 3, 3)
+        Maps ``x - center`` to the ball's unit-support coordinates.
+    half_extent : ndarray of shape (N, B, 3)
+        Half size of each ball's axis-aligned support box.
+    exponent : ndarray of shape (N, B)
+        Superellipsoid exponent (2 is an ellipsoid).
+    strength : ndarray of shape (B,)
+    iso_level : float
+    """
+
+    joints: np.ndarray
+    world_from_segment: np.ndarray
+    segment_scale: np.ndarray
+    centers: np.ndarray
+    local_from_world: np.ndarray
+    half_extent: np.ndarray
+    exponent: np.ndarray
+    strength: np.ndarray
+    iso_level: float
+
+    def __len__(self) -> int:
+        return self.centers.shape[0]
+
+
+def _rot_x(angle_rad: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    out = np.zeros(angle_rad.shape + (3, 3))
+    out[..., 0, 0] = 1.0
+    out[..., 1, 1] = c
+    out[..., 1, 2] = -s
+    out[..., 2, 1] = s
+    out[..., 2, 2] = c
+    return out
+
+
+def _rot_xy(pitch_rad: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
+    cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
+    ry = np.zeros(yaw_rad.shape + (3, 3))
+    ry[..., 0, 0] = cy
+    ry[..., 0, 2] = sy
+    ry[..., 1, 1] = 1.0
+    ry[..., 2, 0] = -sy
+    ry[..., 2, 2] = cy
+    return ry @ _rot_x(pitch_rad)
+
+
+def segment_scales(low: np.ndarray, model: Model) -> np.ndarray:
+    """Scale of every segment along its local x, y, z axes, shape (N, S, 3).
+
+    Combines segment sizing (eqs. 3-4) and part sizing (eqs. 5-8) on the
+    effective lower-level genes ``low`` of shape (N, 91).
+    """
+    n = low.shape[0]
+    seg = low[:, _SEG_SLICE].reshape(n, len(SEGMENTS), len(DIMENSIONS))
+    p_l, p_w, p_d, p_t, p_s = (seg[..., i] for i in range(5))
+    wld = segment_scale(p_w, p_l, p_d, p_t, p_s, model.segment_s_max)  # (N, 12, 3)
+    part = low[:, _PART_SLICE].reshape(n, len(PARTS), len(DIMENSIONS))
+    q_l, q_w, q_d, q_t, q_s = (part[..., i] for i in range(5))
+    prim = part_primaries(q_w, q_l, q_d, q_t, q_s)  # (N, 5, 3)
+    b = part_scales(prim, model.part_mask, model.part_s_max)  # (N, S, 3)
+    wld_all = wld[:, model.segment_gene] * b  # (N, S, 3) in (width, length, depth)
+    # Reorder (width, length, depth) to each segment's local (x, y, z) (paper 2.2 axes).
+    out = np.empty_like(wld_all)
+    rows = np.arange(model.n_segments)
+    for k in range(3):
+        out[:, rows, model.axis_of[:, k]] = wld_all[:, :, k]
+    return out
+
+
+def place(genomes, model: Model | None = None) -> Bodies:
+    """Place every metaball of every genome in world space.
+
+    Parameters
+    ----------
+    genomes : array_like of shape (96,) or (N, 96)
+        Alleles in [0, 1].
+    model : Model, optional
+        Prototype and designer matrices; the shipped ones by default.
+
+    Returns
+    -------
+    Bodies
+        With N = 1 for a single genome. The figure stands on y = 0.
+    """
+    arr, _ = as_genomes(genomes)
+    return _place(arr, default_model() if model is None else model)
+
+
+def _place(genomes: np.ndarray, model: Model) -> Bodies:
+    n = genomes.shape[0]
+    low = effective_genes(genomes, model)  # eq. (12)
+    scale = segment_scales(low, model)
+    post = low[:, LAYER_SLICES["posture"]]
+    angles_j = np.radians(
+        posture_angles(post, model.posture_default, model.posture_min, model.posture_max)
+    )  # eq. (9), (N, J)
+    angle = np.where(model.posture_joint >= 0, angles_j[:, np.maximum(model.posture_joint, 0)], 0.0)
+    rot_joint = _rot_x(angle)  # (N, S, 3, 3): R of eq. (1), about the joint's X axis
+
+    S = model.n_segments
+    rot = np.empty((n, S, 3, 3))
+    origin = np.empty((n, S, 3))
+    parents = model.segment_parent
+    rest = model.joint_rest
+    for s in range(S):  # topological order: parents first; eq. (1) composed in one pass
+        p = parents[s]
+        if p < 0:
+            origin[:, s] = rest[s]
+            rot[:, s] = rot_joint[:, s]
+        else:
+            # eq. (2): the pivot translation is the default one times the parent's scale.
+            pivot = scale[:, p] * (rest[s] - rest[p])
+            origin[:, s] = origin[:, p] + np.einsum("nij,nj->ni", rot[:, p], pivot)
+            rot[:, s] = rot[:, p] @ rot_joint[:, s]
+
+    seg = model.ball_segment
+    offset = scale[:, seg] * (model.ball_center - rest[seg])  # T_O scaled with the segment
+    centers = origin[:, seg] + np.einsum("nbij,nbj->nbi", rot[:, seg], offset)
+    # world_from_ball linear map: R_segment . S_segment . R_ball . diag(support radii)
+    support = model.ball_radii * model.support_factor[:, None]  # (B, 3)
+    shape = np.broadcast_to(support, (n,) + support.shape).copy()
+    ball_rot = np.broadcast_to(model.ball_rotation, (n,) + model.ball_rotation.shape).copy()
+    exponent = np.broadcast_to(model.ball_exponent, (n, model.n_balls)).copy()
+
+    # Chest deformation, eq. (11): attributes of the mirrored chest pair.
+    attrs = deformation_attributes(
+        low[:, LAYER_SLICES["deformation"]], model.chest_default, model.chest_weight,
+        model.chest_min, model.chest_max,
+    )
+    a = dict(zip(model.chest_attributes, np.moveaxis(attrs, -1, 0), strict=True))
+    ones = np.ones(n)
+    for side, b in zip((1.0, -1.0), model.chest_balls, strict=True):
+        shape[:, b] *= a.get("radius_scale", ones)[:, None]
+        shape[:, b, 2] *= a.get("depth_scale", ones)
+        local = np.stack([np.zeros(n), -a.get("drop_m", 0 * ones), a.get("forward_m", 0 * ones)], -1)
+        centers[:, b] += np.einsum("nij,nj->ni", rot[:, seg[b]], scale[:, seg[b]] * local)
+        yaw = np.radians(side * a.get("yaw_deg", 0 * ones))
+        pitch = np.radians(a.get("pitch_deg", 0 * ones))
+        ball_rot[:, b] = _rot_xy(pitch, yaw) @ ball_rot[:, b]
+        exponent[:, b] = a.get("exponent", 2.0 * ones)
+
+    world_from_ball = (
+        rot[:, seg] * scale[:, seg, None, :]
+    ) @ (ball_rot * shape[:, :, None, :])  # (N, B, 3, 3)
+    local_from_world = np.linalg.inv(world_from_ball)
+    # Support box: a unit ball (exponent <= 2) or unit cube (exponent > 2) mapped to world.
+    sphere = np.sqrt(np.einsum("nbij,nbij->nbi", world_from_ball, world_from_ball))
+    cube = np.abs(world_from_ball).sum(axis=-1)
+    half_extent = np.where((exponent > 2.0)[..., None], cube, sphere)
+
+    # Stand on the ground: the lowest visible point of the foot balls at y = 0.
+    visible = half_extent[..., 1] / model.support_factor
+    ground = (centers[..., 1] - visible).min(axis=1)
+    lift = np.array([0.0, 1.0, 0.0]) * ground[:, None]
+    centers = centers - lift[:, None, :]
+    origin = origin - lift[:, None, :]
+    return Bodies(
+        joints=origin,
+        world_from_segment=rot,
+        segment_scale=scale,
+        centers=centers,
+        local_from_world=local_from_world,
+        half_extent=half_extent,
+        exponent=exponent,
+        strength=np.asarray(model.ball_strength),
+        iso_level=model.iso_level,
+    )
+
+
+__all__ = ["Bodies", "place", "segment_scales", "POSTURE", "CHEST"]

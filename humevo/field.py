@@ -1,0 +1,110 @@
+"""The implicit field of placed metaballs, sampled on a grid (compact kernels, paper 2.1)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .body import Bodies
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Grid:
+    """A regular grid: sample (i, j, k) sits at ``origin + voxel * (i, j, k)``."""
+
+    origin: np.ndarray  # (3,) metres
+    voxel: float
+    shape: tuple[int, int, int]
+
+    def axis(self, a: int) -> np.ndarray:
+        return (self.origin[a] + self.voxel * np.arange(self.shape[a])).astype(np.float32)
+
+
+def kernel(r2):
+    """Soft-object kernel of squared normalised radius: ``(1 - r^2)^3`` inside, 0 outside."""
+    t = np.maximum(1.0 - np.asarray(r2), 0.0)
+    return t * t * t
+
+
+def grid_for(bodies: Bodies, i: int, voxel: float, pad: int = 2) -> Grid:
+    """Smallest grid of spacing ``voxel`` that holds figure ``i``'s support boxes, padded."""
+    lo = (bodies.centers[i] - bodies.half_extent[i]).min(axis=0)
+    hi = (bodies.centers[i] + bodies.half_extent[i]).max(axis=0)
+    start = np.floor(lo / voxel) - pad
+    stop = np.ceil(hi / voxel) + pad
+    shape = tuple(int(v) for v in (stop - start + 1))
+    return Grid(origin=start * voxel, voxel=float(voxel), shape=shape)
+
+
+def sample(bodies: Bodies, i: int, grid: Grid) -> np.ndarray:
+    """Field of figure ``i`` on ``grid``, float32, larger inside.
+
+    Each metaball is evaluated only inside its own support box; outside it the
+    kernel is exactly zero, so the result equals the dense sum over all balls.
+    """
+    field = np.zeros(grid.shape, dtype=np.float32)
+    axes = [grid.axis(a) for a in range(3)]
+    h = grid.voxel
+    centers = bodies.centers[i]
+    ext = bodies.half_extent[i]
+    inv = bodies.local_from_world[i]
+    exps = bodies.exponent[i]
+    for b in range(centers.shape[0]):
+        lo = np.maximum(np.ceil((centers[b] - ext[b] - grid.origin) / h).astype(int), 0)
+        hi = np.minimum(np.floor((centers[b] + ext[b] - grid.origin) / h).astype(int) + 1,
+                        grid.shape)
+        if np.any(hi <= lo):
+            continue
+        dx = axes[0][lo[0]:hi[0]] - np.float32(centers[b, 0])
+        dy = axes[1][lo[1]:hi[1]] - np.float32(centers[b, 1])
+        dz = axes[2][lo[2]:hi[2]] - np.float32(centers[b, 2])
+        m = inv[b].astype(np.float32)
+        if exps[b] == 2.0:
+            r2 = _quadratic(m.T @ m, dx, dy, dz)
+        else:
+            r2 = _superquadric(m, dx, dy, dz, float(exps[b]))
+        # (1 - r2)^3 clipped at the support; products, not powers (faster).
+        np.subtract(1.0, r2, out=r2)
+        np.maximum(r2, 0.0, out=r2)
+        k = r2 * r2
+        k *= r2
+        if bodies.strength[b] != 1.0:
+            k *= np.float32(bodies.strength[b])
+        field[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] += k
+    return field
+
+
+def _quadratic(q, dx, dy, dz):
+    """r^2 = d^T Q d on the grid, built from separable pieces."""
+    a2 = (q[0, 0] * dx * dx)[:, None] + (2 * q[0, 1] * dx)[:, None] * dy[None, :] \
+        + (q[1, 1] * dy * dy)[None, :]
+    b2 = (2 * q[0, 2] * dx)[:, None] + (2 * q[1, 2] * dy)[None, :]
+    r2 = b2[:, :, None] * dz[None, None, :]
+    r2 += a2[:, :, None]
+    r2 += (q[2, 2] * dz * dz)[None, None, :]
+    return r2
+
+
+def _superquadric(m, dx, dy, dz, e):
+    """r^2 = (|u0|^e + |u1|^e + |u2|^e)^(2/e) with u = M d."""
+    total = None
+    for a in range(3):
+        u = (m[a, 0] * dx)[:, None, None] + (m[a, 1] * dy)[None, :, None] \
+            + (m[a, 2] * dz)[None, None, :]
+        term = np.abs(u) ** e
+        total = term if total is None else total + term
+    return total ** (2.0 / e)
+
+
+def sample_dense(bodies: Bodies, i: int, grid: Grid) -> np.ndarray:
+    """Naive reference: every ball over the whole grid in float64 (for tests and benchmarks)."""
+    x, y, z = np.meshgrid(*[grid.axis(a).astype(np.float64) for a in range(3)], indexing="ij")
+    pts = np.stack([x, y, z], axis=-1)
+    field = np.zeros(grid.shape)
+    for b in range(bodies.centers.shape[1]):
+        u = (pts - bodies.centers[i, b]) @ bodies.local_from_world[i, b].T
+        e = bodies.exponent[i, b]
+        r2 = (np.abs(u) ** e).sum(axis=-1) ** (2.0 / e)
+        field += bodies.strength[b] * kernel(r2)
+    return field
