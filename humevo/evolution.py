@@ -270,14 +270,17 @@ def _origins(n: int, points: int, rng: np.random.Generator) -> np.ndarray:
     start = rng.random(n) < 0.5
     if points == 0:
         return np.repeat(start[:, None], N_GENES, axis=1)
-    keys = rng.random((n, _MAX_POINTS))
-    # argpartition, not a threshold on the keys: exactly `points` cuts even if keys tie.
-    cut_index = np.argpartition(keys, points - 1, axis=1)[:, :points]
-    cuts = np.zeros((n, _MAX_POINTS), dtype=np.uint8)
-    np.put_along_axis(cuts, cut_index, 1, axis=1)
+    # Floyd's sampling of `points` distinct cuts, one vectorised step per cut: exact
+    # count, uniform over subsets, and no per-child Python loop.
+    cuts = np.zeros((n, _MAX_POINTS), dtype=bool)
+    rows = np.arange(n)
+    for j in range(_MAX_POINTS - points, _MAX_POINTS):
+        t = rng.integers(0, j + 1, n)
+        t = np.where(cuts[rows, t], j, t)
+        cuts[rows, t] = True
     origin = np.empty((n, N_GENES), dtype=bool)
     origin[:, 0] = start
-    origin[:, 1:] = start[:, None] ^ (np.cumsum(cuts, axis=1) & 1).astype(bool)
+    origin[:, 1:] = start[:, None] ^ np.logical_xor.accumulate(cuts, axis=1)
     return origin
 
 
@@ -346,10 +349,11 @@ def mutate(genomes, *, sigma: float, rate: float, rng: np.random.Generator):
 
 
 def _mutate(arr, sigma, rate, rng):
-    drawn = rng.random(arr.shape) < rate
+    drawn = np.flatnonzero(rng.random(arr.shape) < rate)
     out = arr.copy()
+    flat = out.reshape(-1)
     # Noise only for the drawn genes: at rate 0.1 that is a tenth of the normals.
-    out[drawn] = np.clip(out[drawn] + rng.normal(0.0, sigma, int(drawn.sum())), 0.0, 1.0)
+    flat[drawn] = np.clip(flat[drawn] + rng.normal(0.0, sigma, drawn.size), 0.0, 1.0)
     return out, out != arr
 
 
