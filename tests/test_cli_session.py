@@ -1,0 +1,167 @@
+"""End-to-end tests of the session CLI commands (humevo.cli_session) on a temporary directory."""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from humevo import cli_session
+from humevo.evolution import Evolution, Settings
+
+
+def main(argv):
+    """What humevo.cli does: parse, dispatch, turn user errors into one line and code 2."""
+    parser = argparse.ArgumentParser(prog="humevo")
+    cli_session.register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args([str(a) for a in argv])
+    try:
+        return args.func(args)
+    except (cli_session.CLIError, ValueError, OSError) as exc:
+        print(f"humevo: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def snapshot(directory):
+    return {p.name: p.read_bytes() for p in sorted(directory.iterdir())}
+
+
+@pytest.fixture
+def session(tmp_path):
+    path = tmp_path / "s.json"
+    assert main(["new", "--session", path, "--seed", 3, "--population", 6]) == 0
+    return path
+
+
+def test_new_next_back_show_round_trip(session, capsys):
+    capsys.readouterr()
+    assert main(["next", "--session", session, "--select", "0,3,5", "--reject", "2",
+                 "--mutation-rate", "0.3", "--crossover-points", "4", "--elitism"]) == 0
+    assert "generation 1" in capsys.readouterr().out
+    assert main(["show", "--session", session, "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["generation"] == 1 and info["selected"] == [0, 3, 5]
+    assert info["rejected"] == [2] and len(info["population"]) == 6
+    assert all(len(g) == 96 for g in info["population"])
+    assert info["parents"][:3] == [[0], [3], [5]]  # elites first
+    assert info["settings"]["elitism"] is True and info["settings"]["mutation_rate"] == 0.3
+
+    # The same calls through the API give the same session.
+    run = Evolution(Settings(population=6), seed=3)
+    run.tell([0, 3, 5], [2], mutation_rate=0.3, crossover_points=4, elitism=True)
+    np.testing.assert_array_equal(np.array(info["population"]), run.ask())
+
+    assert main(["next", "--session", session, "--select", "1", "--no-elitism",
+                 "--population", "4"]) == 0
+    assert main(["back", "--session", session, "--generation", "0"]) == 0
+    assert main(["next", "--session", session, "--select", "2,4"]) == 0
+    capsys.readouterr()
+    assert main(["show", "--session", session]) == 0
+    text = capsys.readouterr().out
+    assert "generation 3 of 4" in text and "from generation 0" in text
+    assert "selected 2,4" in text
+    assert main(["back", "--session", session]) == 0  # default: parent generation
+    assert Evolution.load(session).generation == 0
+
+
+def test_show_first_generation_json(session, capsys):
+    capsys.readouterr()
+    assert main(["show", "--session", session, "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["generation"] == 0 and info["selected"] == []
+    assert info["parents"] == [[]] * 6
+
+
+def test_new_options_and_force(tmp_path, capsys):
+    path = tmp_path / "s.json"
+    assert main(["new", "--session", path, "--seed", 1, "--deviation", 0,
+                 "--layer-weights", "segment=2,high_level=0.5", "--mutation-amount", 0.2]) == 0
+    run = Evolution.load(path)
+    assert np.all(run.ask() == 0.5)
+    assert dict(run.settings.layer_weights)["segment"] == 2.0
+    assert run.settings.mutation_amount == 0.2
+    before = snapshot(tmp_path)
+    assert main(["new", "--session", path]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert snapshot(tmp_path) == before
+    assert main(["new", "--session", path, "--force", "--seed", 2]) == 0
+    assert Evolution.load(path).settings.deviation == 0.5
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["next", "--select", ""], "empty selection"),
+        (["next", "--select", "0,9"], "selected index 9 out of range for population of 6"),
+        (["next", "--select", "a,b"], "--select must be comma-separated"),
+        (["next", "--select", "1", "--reject", "1"], "both selected and rejected"),
+        (["next", "--select", "1", "--mutation-rate", "2"], "--mutation-rate must be"),
+        (["next", "--select", "1", "--population", "0"], "--population must be >= 1"),
+        (["next", "--select", "1", "--crossover-points", "x"], "--crossover-points must be an"),
+        (["back", "--generation", "4"], "--generation must be"),
+        (["back"], "first generation"),
+        (["export", "--figure", "9", "--out", "f.glb"], "--figure 9 out of range"),
+        (["export", "--figure", "1", "--out", "f.fbx"], "--out must end in one of"),
+        (["sheet", "--out", "g.jpg"], "--out must end in .png"),
+    ],
+)
+def test_bad_arguments_one_line_exit_2_nothing_changed(session, capsys, argv, message):
+    before = snapshot(session.parent)
+    capsys.readouterr()
+    assert main([argv[0], "--session", session, *argv[1:]]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("humevo: error: ") and message in err
+    assert snapshot(session.parent) == before
+
+
+@pytest.mark.parametrize("content", ['{"format": "humevo-ses', '{"a": 1}', None])
+def test_bad_session_files(tmp_path, capsys, content):
+    path = tmp_path / "s.json"
+    if content is not None:
+        path.write_text(content)
+    before = snapshot(tmp_path)
+    assert main(["next", "--session", path, "--select", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("humevo: error: ")
+    assert snapshot(tmp_path) == before
+
+
+def test_sheet_writes_png(session, tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "gen.png"
+    assert main(["sheet", "--session", session, "--out", out, "--columns", "3"]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gen.png", "s.json"]
+
+
+@pytest.mark.parametrize("suffix", [".glb", ".obj", ".stl", ".ply"])
+def test_export_writes_mesh(session, tmp_path, suffix):
+    pytest.importorskip("humevo.export")
+    trimesh = pytest.importorskip("trimesh")
+    out = tmp_path / f"figure{suffix}"
+    assert main(["export", "--session", session, "--figure", 2, "--out", out,
+                 "--resolution", "preview"]) == 0
+    loaded = trimesh.load(out, force="mesh")
+    assert len(loaded.faces) > 100
+    assert sorted(p.name for p in tmp_path.iterdir()) == [out.name, "s.json"]
+
+
+def test_python_m_humevo_subprocess(tmp_path):
+    pytest.importorskip("humevo.cli")
+    path = tmp_path / "s.json"
+    env = {**os.environ, "PYTHONWARNINGS": "error"}
+
+    def humevo(*argv):
+        return subprocess.run([sys.executable, "-m", "humevo", *map(str, argv)],
+                              capture_output=True, text=True, env=env, timeout=120)
+
+    assert humevo("new", "--session", path, "--seed", 4).returncode == 0
+    assert humevo("next", "--session", path, "--select", "1,2").returncode == 0
+    shown = humevo("show", "--session", path, "--json")
+    assert shown.returncode == 0 and json.loads(shown.stdout)["generation"] == 1
+    bad = humevo("next", "--session", path, "--select", "99")
+    assert bad.returncode == 2 and bad.stderr.strip().startswith("humevo: error:")
+    assert len(bad.stderr.strip().splitlines()) == 1
