@@ -115,6 +115,7 @@ def _indices(values, name: str, size: int) -> tuple[int, ...]:
             f"{name} must be a sequence of integer figure indices, got {type(values).__name__}"
         )
     out: list[int] = []
+    seen: set[int] = set()
     for value in np.asarray(list(values), dtype=object).ravel().tolist():
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise TypeError(
@@ -126,8 +127,9 @@ def _indices(values, name: str, size: int) -> tuple[int, ...]:
             raise ValueError(
                 f"{name} index {value} out of range for population of {size}"
             )
-        if value in out:
+        if value in seen:
             raise ValueError(f"{name} index {value} given more than once")
+        seen.add(value)
         out.append(value)
     return tuple(out)
 

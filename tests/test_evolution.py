@@ -4,6 +4,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from humevo.evolution import (
     Evolution,
@@ -415,3 +417,27 @@ def test_to_dict_from_dict_continues_identically(bit_generator):
     clone = Evolution.from_dict(run.to_dict())
     np.testing.assert_array_equal(drive(clone).ask(), drive(run).ask())
     assert clone.generation == run.generation
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    size=st.integers(1, 40),
+    pool=st.integers(1, 8),
+    points=st.integers(0, 95),
+    elitism=st.booleans(),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_breed_invariants_hold_for_any_settings(size, pool, points, elitism, seed):
+    rng = np.random.default_rng(seed)
+    pop = rng.random((10, N_GENES))
+    selected = rng.choice(10, size=pool, replace=False).tolist()
+    s = Settings(population=size, crossover_points=points, elitism=elitism,
+                 mutation_rate=0.0)
+    children, parents, mutated = breed(pop, selected, settings=s, rng=rng)
+    assert children.shape == (size, N_GENES) and not mutated.any()
+    for child, pa in zip(children, parents, strict=True):
+        assert set(pa) <= set(selected)
+        sources = pop[list(pa)]
+        assert np.all((child == sources).any(axis=0))
+        if len(pa) == 2:
+            assert switches(child == sources[1]) == points
