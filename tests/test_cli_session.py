@@ -165,3 +165,23 @@ def test_python_m_humevo_subprocess(tmp_path):
     bad = humevo("next", "--session", path, "--select", "99")
     assert bad.returncode == 2 and bad.stderr.strip().startswith("humevo: error:")
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_export_failure_midway_leaves_nothing(session, tmp_path, monkeypatch, capsys):
+    import types
+
+    def export_mesh(mesh, path):  # writes part of the file, then fails
+        with open(path, "wb") as fh:
+            fh.write(b"half a mesh")
+        raise OSError("disk full")
+
+    fake = types.ModuleType("humevo.export")
+    fake.export_mesh = export_mesh
+    monkeypatch.setitem(sys.modules, "humevo.export", fake)
+    out = tmp_path / "f.obj"
+    out.write_bytes(b"old export")
+    before = snapshot(tmp_path)
+    assert main(["export", "--session", session, "--figure", 0, "--out", out,
+                 "--resolution", "preview"]) == 2
+    assert "disk full" in capsys.readouterr().err
+    assert snapshot(tmp_path) == before

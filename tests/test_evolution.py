@@ -191,8 +191,8 @@ def population(n=12, seed=0):
 @pytest.mark.parametrize("elitism", [False, True])
 def test_breed_population_size_is_honoured(size, elitism):
     pop = population()
-    settings = Settings(population=size, elitism=elitism)
-    children, parents, mutated = breed(pop, [1, 4, 6], settings=settings,
+    s = Settings(population=size, elitism=elitism)
+    children, parents, mutated = breed(pop, [1, 4, 6], settings=s,
                                        rng=np.random.default_rng(size))
     assert children.shape == (size, N_GENES)
     assert len(parents) == size and mutated.shape == (size, N_GENES)
@@ -201,9 +201,9 @@ def test_breed_population_size_is_honoured(size, elitism):
 
 def test_breed_children_come_from_their_recorded_parents():
     pop = population()
-    settings = Settings(population=200, mutation_rate=0.2, crossover_points=3)
+    s = Settings(population=200, mutation_rate=0.2, crossover_points=3)
     before = pop.copy()
-    children, parents, mutated = breed(pop, [2, 5, 9], settings=settings,
+    children, parents, mutated = breed(pop, [2, 5, 9], settings=s,
                                        rng=np.random.default_rng(8))
     np.testing.assert_array_equal(pop, before)
     for child, pa, mut in zip(children, parents, mutated, strict=True):
