@@ -243,6 +243,17 @@ def cmd_show(args) -> int:
     return 0
 
 
+def _resolution(text):
+    """Check ``--resolution`` before any meshing starts."""
+    from humevo.mesher import voxel_size
+
+    try:
+        voxel_size(text)
+    except (ValueError, TypeError) as exc:
+        raise CLIError(str(exc).replace("resolution must", "--resolution must", 1)) from None
+    return text
+
+
 def _figure(run, text) -> int:
     n = run.current.genomes.shape[0]
     index = _int(text, "--figure")
@@ -261,7 +272,8 @@ def cmd_export(args) -> int:
     from humevo.export import export_mesh
     from humevo.mesher import mesh
 
-    figure = mesh(run.current.genomes[index], resolution=args.resolution)
+    resolution = _resolution(args.resolution)
+    figure = mesh(run.current.genomes[index], resolution=resolution)
     _replace_atomically(out, lambda tmp: export_mesh(figure, tmp))
     print(f"{out}: figure {index} of generation {run.generation}, "
           f"{len(figure.vertices)} vertices, {len(figure.faces)} faces")
@@ -277,7 +289,7 @@ def cmd_sheet(args) -> int:
     columns = _int(args.columns, "--columns", lo=1)
     from humevo.mesher import mesh
 
-    meshes = mesh(run.current.genomes, resolution=args.resolution)
+    meshes = mesh(run.current.genomes, resolution=_resolution(args.resolution))
     if not isinstance(meshes, list):
         meshes = [meshes]
     title = f"generation {run.generation}"

@@ -106,6 +106,9 @@ def test_new_options_and_force(tmp_path, capsys):
         (["export", "--figure", "9", "--out", "f.glb"], "--figure 9 out of range"),
         (["export", "--figure", "1", "--out", "f.fbx"], "--out must end in one of"),
         (["sheet", "--out", "g.jpg"], "--out must end in .png"),
+        (["sheet", "--out", "g.png", "--resolution", "huge"], "--resolution must be"),
+        (["export", "--figure", "0", "--out", "f.obj", "--resolution", "9"],
+         "--resolution must be"),
     ],
 )
 def test_bad_arguments_one_line_exit_2_nothing_changed(session, capsys, argv, message):
