@@ -37,6 +37,16 @@ def grid_for(bodies: Bodies, i: int, voxel: float, pad: int = 2) -> Grid:
     return Grid(origin=start * voxel, voxel=float(voxel), shape=shape)
 
 
+def ball_boxes(bodies: Bodies, i: int, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """Sample-index boxes ``[lo, hi)`` of figure ``i``'s metaball supports, each (B, 3)."""
+    c = bodies.centers[i]
+    e = bodies.half_extent[i]
+    lo = np.maximum(np.ceil((c - e - grid.origin) / grid.voxel).astype(np.intp), 0)
+    hi = np.minimum(np.floor((c + e - grid.origin) / grid.voxel).astype(np.intp) + 1,
+                    np.array(grid.shape))
+    return lo, hi
+
+
 def sample(bodies: Bodies, i: int, grid: Grid) -> np.ndarray:
     """Field of figure ``i`` on ``grid``, float32, larger inside.
 
@@ -45,44 +55,50 @@ def sample(bodies: Bodies, i: int, grid: Grid) -> np.ndarray:
     """
     field = np.zeros(grid.shape, dtype=np.float32)
     axes = [grid.axis(a) for a in range(3)]
-    h = grid.voxel
-    centers = bodies.centers[i]
-    ext = bodies.half_extent[i]
+    lo, hi = ball_boxes(bodies, i, grid)
     inv = bodies.local_from_world[i]
-    exps = bodies.exponent[i]
-    for b in range(centers.shape[0]):
-        lo = np.maximum(np.ceil((centers[b] - ext[b] - grid.origin) / h).astype(int), 0)
-        hi = np.minimum(np.floor((centers[b] + ext[b] - grid.origin) / h).astype(int) + 1,
-                        grid.shape)
-        if np.any(hi <= lo):
+    q = np.einsum("bki,bkj->bij", inv, inv)  # r^2 = d^T Q d
+    aligned = np.abs(q[:, [0, 0, 1], [1, 2, 2]]).max(axis=1) < 1e-12
+    # Python floats: scalar maths on them is far cheaper than on NumPy scalars.
+    centers = bodies.centers[i].tolist()
+    qs = q.reshape(-1, 9).tolist()
+    exps = bodies.exponent[i].tolist()
+    strength = bodies.strength.tolist()
+    for b, (l, h) in enumerate(zip(lo.tolist(), hi.tolist(), strict=True)):
+        if h[0] <= l[0] or h[1] <= l[1] or h[2] <= l[2]:
             continue
-        dx = axes[0][lo[0]:hi[0]] - np.float32(centers[b, 0])
-        dy = axes[1][lo[1]:hi[1]] - np.float32(centers[b, 1])
-        dz = axes[2][lo[2]:hi[2]] - np.float32(centers[b, 2])
-        m = inv[b].astype(np.float32)
-        if exps[b] == 2.0:
-            r2 = _quadratic(m.T @ m, dx, dy, dz)
+        cx, cy, cz = centers[b]
+        dx = axes[0][l[0]:h[0]] - cx
+        dy = axes[1][l[1]:h[1]] - cy
+        dz = axes[2][l[2]:h[2]] - cz
+        if exps[b] != 2.0:
+            r2 = _superquadric(inv[b].astype(np.float32), dx, dy, dz, exps[b])
+        elif aligned[b]:
+            qxx, _, _, _, qyy, _, _, _, qzz = qs[b]
+            r2 = (qxx * dx * dx)[:, None, None] + (qyy * dy * dy)[None, :, None]
+            r2 = r2 + (qzz * dz * dz)[None, None, :]
         else:
-            r2 = _superquadric(m, dx, dy, dz, float(exps[b]))
+            r2 = _quadratic(qs[b], dx, dy, dz)
         # (1 - r2)^3 clipped at the support; products, not powers (faster).
         np.subtract(1.0, r2, out=r2)
         np.maximum(r2, 0.0, out=r2)
         k = r2 * r2
         k *= r2
-        if bodies.strength[b] != 1.0:
-            k *= np.float32(bodies.strength[b])
-        field[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] += k
+        if strength[b] != 1.0:
+            k *= strength[b]
+        field[l[0]:h[0], l[1]:h[1], l[2]:h[2]] += k
     return field
 
 
 def _quadratic(q, dx, dy, dz):
-    """r^2 = d^T Q d on the grid, built from separable pieces."""
-    a2 = (q[0, 0] * dx * dx)[:, None] + (2 * q[0, 1] * dx)[:, None] * dy[None, :] \
-        + (q[1, 1] * dy * dy)[None, :]
-    b2 = (2 * q[0, 2] * dx)[:, None] + (2 * q[1, 2] * dy)[None, :]
+    """r^2 = d^T Q d on the grid (Q flattened row-major), built from separable pieces."""
+    qxx, qxy, qxz, _, qyy, qyz, _, _, qzz = q
+    a2 = (qxx * dx * dx)[:, None] + (2 * qxy * dx)[:, None] * dy[None, :] \
+        + (qyy * dy * dy)[None, :]
+    b2 = (2 * qxz * dx)[:, None] + (2 * qyz * dy)[None, :]
     r2 = b2[:, :, None] * dz[None, None, :]
     r2 += a2[:, :, None]
-    r2 += (q[2, 2] * dz * dz)[None, None, :]
+    r2 += (qzz * dz * dz)[None, None, :]
     return r2
 
 

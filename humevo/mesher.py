@@ -8,7 +8,7 @@ import numpy as np
 from skimage.measure import marching_cubes
 
 from .body import Bodies, _place
-from .field import Grid, grid_for, sample
+from .field import Grid, ball_boxes, grid_for, sample
 from .genes import as_genomes
 from .model import Model, default_model
 
@@ -70,29 +70,60 @@ class Mesh:
         )
 
 
-def mesh_field(field: np.ndarray, grid: Grid, level: float) -> Mesh:
-    """Mesh the ``level`` iso-surface of a field that is larger inside."""
+def crossing_mask(inside: np.ndarray, boxes=None) -> np.ndarray:
+    """Mask of the cells whose corners straddle the surface, in scikit-image's layout.
+
+    Parameters
+    ----------
+    inside : ndarray of bool, shape (X, Y, Z)
+        Samples inside the surface.
+    boxes : pair of int arrays of shape (B, 3), optional
+        ``[lo, hi)`` sample boxes outside which nothing is inside (the metaball
+        supports); by default the whole grid. Only cells touching a box are tested.
+
+    Returns
+    -------
+    mask : ndarray of bool, shape (X, Y, Z)
+        ``mask[i + 1]`` is set for every crossing cell ``i`` (its corners are
+        samples ``i`` to ``i + 1``): scikit-image marches cell ``i`` when
+        ``mask[i + 1]`` is set.
+    """
+    shape = np.array(inside.shape)
+    if boxes is None:
+        los, his = np.zeros((1, 3), np.intp), shape[None, :]
+    else:
+        los = np.maximum(boxes[0] - 1, 0)
+        his = np.minimum(boxes[1] + 1, shape)
+    mask = np.zeros(inside.shape, dtype=bool)
+    for lo, hi in zip(los.tolist(), his.tolist(), strict=True):
+        a = inside[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+        if min(a.shape) < 2:
+            continue
+        # any/all of each cell's eight corners, one axis at a time
+        any_, all_ = a[:-1] | a[1:], a[:-1] & a[1:]
+        any_, all_ = any_[:, :-1] | any_[:, 1:], all_[:, :-1] & all_[:, 1:]
+        any_, all_ = any_[:, :, :-1] | any_[:, :, 1:], all_[:, :, :-1] & all_[:, :, 1:]
+        any_ &= ~all_
+        mask[lo[0] + 1:hi[0], lo[1] + 1:hi[1], lo[2] + 1:hi[2]] |= any_
+    return mask
+
+
+#: Above this many samples the mask is built box by box (fewer cells to test).
+_BOXED_MASK_SAMPLES = 2_000_000
+
+
+def mesh_field(field: np.ndarray, grid: Grid, level: float, boxes=None) -> Mesh:
+    """Mesh the ``level`` iso-surface of a field that is larger inside.
+
+    ``boxes`` (see :func:`crossing_mask`) bounds where the field can exceed
+    ``level``; the grid must have at least one sample of padding around them.
+    """
     inside = field > level
-    # Only cells whose corners straddle the level hold surface; march just those.
-    any_in = np.zeros(tuple(s - 1 for s in field.shape), dtype=bool)
-    all_in = np.ones_like(any_in)
-    for di in (0, 1):
-        for dj in (0, 1):
-            for dk in (0, 1):
-                corner = inside[di:di + any_in.shape[0], dj:dj + any_in.shape[1],
-                                dk:dk + any_in.shape[2]]
-                any_in |= corner
-                all_in &= corner
-    crossing = any_in & ~all_in
-    mask = np.zeros(field.shape, dtype=bool)
-    # scikit-image marches cell i when mask[i + 1] is set; set both so either reading works.
-    mask[1:, 1:, 1:] = crossing
-    mask[:-1, :-1, :-1] |= crossing
-    if not crossing.any():
+    mask = crossing_mask(inside, boxes if field.size > _BOXED_MASK_SAMPLES else None)
+    if not mask.any():
         raise ValueError("the field has no surface at this level")
     verts, faces, normals, _ = marching_cubes(
-        field, level=level, spacing=(grid.voxel,) * 3, gradient_direction="ascent",
-        allow_degenerate=False, mask=mask,
+        field, level=level, spacing=(grid.voxel,) * 3, gradient_direction="ascent", mask=mask,
     )
     verts += grid.origin
     return Mesh(
@@ -108,7 +139,8 @@ def mesh_bodies(bodies: Bodies, resolution="preview") -> list[Mesh]:
     out = []
     for i in range(len(bodies)):
         grid = grid_for(bodies, i, h)
-        out.append(mesh_field(sample(bodies, i, grid), grid, bodies.iso_level))
+        field = sample(bodies, i, grid)
+        out.append(mesh_field(field, grid, bodies.iso_level, ball_boxes(bodies, i, grid)))
     return out
 
 

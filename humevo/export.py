@@ -1,0 +1,105 @@
+"""Writing meshes (GLB, OBJ, STL, PLY via trimesh) and genomes (JSON)."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .genes import GENE_NAMES, as_genomes, genome_from_mapping
+from .mesher import Mesh
+
+#: File suffixes :func:`export_mesh` writes, and trimesh's name for each.
+MESH_FORMATS = {".glb": "glb", ".obj": "obj", ".stl": "stl", ".ply": "ply"}
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file, fsync and rename.
+
+    A crash midway leaves any previous file at ``path`` untouched.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def mesh_format(path) -> str:
+    """trimesh file type for ``path``'s suffix; ValueError for any other suffix."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in MESH_FORMATS:
+        raise ValueError(
+            f"path must end in one of {', '.join(MESH_FORMATS)}, got {str(path)!r}"
+        )
+    return MESH_FORMATS[suffix]
+
+
+def mesh_bytes(mesh: Mesh, file_type: str) -> bytes:
+    """Encode a mesh as GLB, OBJ, STL or PLY bytes."""
+    tm = mesh.to_trimesh()
+    data = tm.export(file_type=file_type, include_normals=True) if file_type == "obj" \
+        else tm.export(file_type=file_type)
+    return data.encode() if isinstance(data, str) else data
+
+
+def export_mesh(mesh: Mesh, path) -> Path:
+    """Write ``mesh`` to ``path``; the format follows the suffix (.glb, .obj, .stl, .ply).
+
+    The file is written atomically. Returns the path.
+    """
+    if not isinstance(mesh, Mesh):
+        raise TypeError(f"mesh must be a humevo Mesh, got {type(mesh).__name__}")
+    file_type = mesh_format(path)
+    atomic_write_bytes(path, mesh_bytes(mesh, file_type))
+    return Path(path)
+
+
+def genome_to_json(genome) -> str:
+    """JSON text of one genome: an object mapping the 96 gene names to alleles."""
+    arr, single = as_genomes(genome, name="genome")
+    if not single:
+        raise ValueError(f"genome must have shape (96,), got {np.shape(genome)}")
+    return json.dumps(dict(zip(GENE_NAMES, arr[0].tolist(), strict=True)), indent=1)
+
+
+def genome_from_json(text: str) -> np.ndarray:
+    """Parse a genome: a list of 96 numbers, or an object of gene names (others stay 0.5)."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"genome file is not valid JSON: {exc}") from None
+    if isinstance(data, dict):
+        return genome_from_mapping(data)
+    if isinstance(data, list):
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in data):
+            raise ValueError("a genome list must hold only numbers")
+        arr, _ = as_genomes(np.array(data, dtype=float), name="genome")
+        if arr.shape != (1, 96):
+            raise ValueError(f"a genome list must hold 96 numbers, got {len(data)}")
+        return arr[0]
+    raise ValueError(
+        f"a genome file must hold a list of 96 numbers or an object of gene names, "
+        f"got {type(data).__name__}"
+    )
+
+
+def save_genome(genome, path) -> Path:
+    """Write one genome as JSON (atomically)."""
+    atomic_write_bytes(path, genome_to_json(genome).encode())
+    return Path(path)
+
+
+def load_genome(path) -> np.ndarray:
+    """Read a genome JSON file written by :func:`save_genome` or by hand."""
+    return genome_from_json(Path(path).read_text(encoding="utf-8"))
