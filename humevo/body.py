@@ -169,10 +169,11 @@ def _place(genomes: np.ndarray, model: Model) -> Bodies:
     for side, b in zip((1.0, -1.0), model.chest_balls, strict=True):
         shape[:, b] *= a.get("radius_scale", ones)[:, None]
         shape[:, b, 2] *= a.get("depth_scale", ones)
-        local = np.stack([np.zeros(n), -a.get("drop_m", 0 * ones), a.get("forward_m", 0 * ones)], -1)
+        zero = np.zeros(n)
+        local = np.stack([zero, -a.get("drop_m", zero), a.get("forward_m", zero)], -1)
         centers[:, b] += np.einsum("nij,nj->ni", rot[:, seg[b]], scale[:, seg[b]] * local)
-        yaw = np.radians(side * a.get("yaw_deg", 0 * ones))
-        pitch = np.radians(a.get("pitch_deg", 0 * ones))
+        yaw = np.radians(side * a.get("yaw_deg", zero))
+        pitch = np.radians(a.get("pitch_deg", zero))
         ball_rot[:, b] = _rot_xy(pitch, yaw) @ ball_rot[:, b]
         exponent[:, b] = a.get("exponent", 2.0 * ones)
 

@@ -84,9 +84,9 @@ def genome_from_json(text: str) -> np.ndarray:
     if isinstance(data, list):
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in data):
             raise ValueError("a genome list must hold only numbers")
-        arr, _ = as_genomes(np.array(data, dtype=float), name="genome")
-        if arr.shape != (1, 96):
+        if len(data) != len(GENE_NAMES):
             raise ValueError(f"a genome list must hold 96 numbers, got {len(data)}")
+        arr, _ = as_genomes(np.array(data, dtype=float), name="genome")
         return arr[0]
     raise ValueError(
         f"a genome file must hold a list of 96 numbers or an object of gene names, "

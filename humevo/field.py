@@ -64,13 +64,13 @@ def sample(bodies: Bodies, i: int, grid: Grid) -> np.ndarray:
     qs = q.reshape(-1, 9).tolist()
     exps = bodies.exponent[i].tolist()
     strength = bodies.strength.tolist()
-    for b, (l, h) in enumerate(zip(lo.tolist(), hi.tolist(), strict=True)):
-        if h[0] <= l[0] or h[1] <= l[1] or h[2] <= l[2]:
+    for b, (l0, h) in enumerate(zip(lo.tolist(), hi.tolist(), strict=True)):
+        if h[0] <= l0[0] or h[1] <= l0[1] or h[2] <= l0[2]:
             continue
         cx, cy, cz = centers[b]
-        dx = axes[0][l[0]:h[0]] - cx
-        dy = axes[1][l[1]:h[1]] - cy
-        dz = axes[2][l[2]:h[2]] - cz
+        dx = axes[0][l0[0]:h[0]] - cx
+        dy = axes[1][l0[1]:h[1]] - cy
+        dz = axes[2][l0[2]:h[2]] - cz
         if exps[b] != 2.0:
             r2 = _superquadric(inv[b].astype(np.float32), dx, dy, dz, exps[b])
         elif aligned[b]:
@@ -86,7 +86,7 @@ def sample(bodies: Bodies, i: int, grid: Grid) -> np.ndarray:
         k *= r2
         if strength[b] != 1.0:
             k *= strength[b]
-        field[l[0]:h[0], l[1]:h[1], l[2]:h[2]] += k
+        field[l0[0]:h[0], l0[1]:h[1], l0[2]:h[2]] += k
     return field
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import copy
 import json
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 from importlib import resources
 
 import numpy as np
@@ -64,7 +64,7 @@ def load_designer_data() -> dict:
     return copy.deepcopy(_cached_json("designer.json"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cached_json(name: str) -> dict:
     return _load_json(name)
 
@@ -154,7 +154,8 @@ class Model:
             _check(side in ("center", "left"),
                    f"segment {spec['name']!r}: side must be 'center' or 'left', got {side!r}")
             _check(spec["gene"] in SEGMENTS,
-                   f"segment {spec['name']!r}: gene must be one of {SEGMENTS}, got {spec['gene']!r}")
+                   f"segment {spec['name']!r}: gene must be one of {SEGMENTS}, "
+                   f"got {spec['gene']!r}")
             amap = axes_table[spec["axes"]]
             axis_row = [_AXIS[amap["width"]], _AXIS[amap["length"]], _AXIS[amap["depth"]]]
             _check(sorted(axis_row) == [0, 1, 2],
@@ -169,7 +170,6 @@ class Model:
                            f"segment {spec['name']!r}: parent {parent!r} must come before it")
                     parents.append(index[pname])
                 else:
-                    _check(not parents or min(parents) >= 0 or True, "")
                     parents.append(-1)
                 pos = np.array(spec["joint_position"], dtype=float)
                 if s == "right":

@@ -1,0 +1,71 @@
+"""Mesher benchmark (issue 2): prints one JSON object of medians over repeated runs.
+
+Run with ``make bench`` or ``python benchmarks/bench_mesh.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+from skimage.measure import marching_cubes
+
+import humevo
+from humevo.body import place
+from humevo.field import grid_for, sample, sample_dense
+from humevo.mesher import mesh_bodies
+
+
+def median_ms(fn, repeat):
+    fn()  # warm caches and imports
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return round(1000 * statistics.median(times), 3)
+
+
+def main():
+    default = humevo.default_genome()
+    population = humevo.random_genomes(16, rng=2024)
+    bodies = place(default)
+    grid = grid_for(bodies, 0, humevo.RESOLUTIONS["preview"])
+
+    def naive():
+        field = sample_dense(bodies, 0, grid)
+        return marching_cubes(field, level=bodies.iso_level)
+
+    ours_field = median_ms(lambda: sample(bodies, 0, grid), 30)
+    naive_field = median_ms(lambda: sample_dense(bodies, 0, grid), 3)
+    ours_total = median_ms(lambda: mesh_bodies(bodies, "preview"), 30)
+    naive_total = median_ms(naive, 3)
+    result = {
+        "machine": f"{platform.machine()} {os.cpu_count()} cpus, python {platform.python_version()}",
+        "preview_voxel_m": humevo.RESOLUTIONS["preview"],
+        "export_voxel_m": humevo.RESOLUTIONS["export"],
+        "one_preview_ms": median_ms(lambda: humevo.mesh(default), 30),
+        "one_preview_random_ms": median_ms(lambda: humevo.mesh(population[0]), 30),
+        "population16_preview_ms": median_ms(lambda: humevo.mesh(population), 9),
+        "one_export_ms": median_ms(lambda: humevo.mesh(default, resolution="export"), 7),
+        "preview_faces": int(len(humevo.mesh(default).faces)),
+        "export_faces": int(len(humevo.mesh(default, resolution="export").faces)),
+        "grid_samples_preview": int(np.prod(grid.shape)),
+        "field_ms": ours_field,
+        "naive_dense_field_ms": naive_field,
+        "field_speedup": round(naive_field / ours_field, 1),
+        "mesh_ms": ours_total,
+        "naive_dense_mesh_ms": naive_total,
+        "mesh_speedup": round(naive_total / ours_total, 1),
+        "targets_ms": {"one_preview": 8, "population16_preview": 100, "one_export": 150,
+                       "speedup_at_least": 100},
+    }
+    print(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main()
