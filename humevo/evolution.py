@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from humevo import preference as _preference
 from humevo import session as _session
 from humevo.genes import LAYER_SLICES, LAYERS, N_GENES, as_genomes
 
@@ -170,6 +171,13 @@ class Settings:
         0 copies one parent.
     elitism : bool
         Carry the selected figures into the next generation unchanged.
+    guidance : float
+        In [0, 1]: how much the learned preference model (`humevo.preference`) steers
+        breeding. 0 is the plain GA of the paper, draw for draw; above 0, `Evolution.tell`
+        breeds ``oversample`` times the population and shows the figures that best balance
+        predicted taste (weight ``guidance``) against diversity (``1 - guidance``).
+    oversample : int
+        Candidates bred per figure shown when ``guidance`` > 0, >= 1.
     """
 
     population: int = 12
@@ -179,6 +187,8 @@ class Settings:
     mutation_rate: float = 0.1
     crossover_points: int = 2
     elitism: bool = False
+    guidance: float = 0.0
+    oversample: int = 4
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: normalise once, here
@@ -197,6 +207,8 @@ class Settings:
                 f"elitism must be a bool, got {type(self.elitism).__name__} {self.elitism!r}"
             )
         set_(self, "elitism", bool(self.elitism))
+        set_(self, "guidance", _float(self.guidance, "guidance", hi=1.0))
+        set_(self, "oversample", _int(self.oversample, "oversample", lo=1))
 
     def replace(self, **changes) -> Settings:
         """Return a copy with ``changes`` applied (validated); unknown names are a TypeError."""
@@ -215,7 +227,10 @@ class Settings:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> Settings:
-        """Inverse of `to_dict`; unknown keys are a TypeError."""
+        """Inverse of `to_dict`; unknown keys are a TypeError, missing ones take defaults.
+
+        Sessions written before ``guidance`` existed therefore load with guidance 0.
+        """
         if not isinstance(data, Mapping):
             raise TypeError(f"settings must be a mapping, got {type(data).__name__}")
         return cls().replace(**dict(data))
@@ -445,6 +460,33 @@ def _breed(pop, sel, settings: Settings, rng):
     return genomes, parents, mutated
 
 
+def _next_generation(pop, sel, rej, settings: Settings, rng, earlier_pairs):
+    """Breed as the GA does or, with guidance, oversample and let the preference model pick.
+
+    ``earlier_pairs`` are the pairwise differences of the earlier selections (oldest
+    first); the model is fitted on them plus this selection. With guidance 0 this is
+    `_breed` exactly: no extra random draws, no model.
+    """
+    if settings.guidance == 0.0:
+        return _breed(pop, sel, settings, rng)
+    model = _preference._fit(
+        [*earlier_pairs, _pairs_of(pop, sel, rej)], _preference.REGULARIZATION,
+        _preference.DECAY,
+    )
+    n = settings.population
+    many = dataclasses.replace(settings, population=n * settings.oversample)
+    candidates, parents, mutated = _breed(pop, sel, many, rng)
+    keep = min(len(sel), n) if settings.elitism else 0
+    chosen = _preference._propose(candidates, model.weights, n, settings.guidance, rng, keep)
+    return candidates[chosen], [parents[i] for i in chosen], mutated[chosen]
+
+
+def _pairs_of(pop, sel, rej) -> np.ndarray:
+    return _preference._pairs(
+        pop, np.asarray(sel, dtype=np.intp), np.asarray(rej, dtype=np.intp)
+    )
+
+
 # --------------------------------------------------------------------------- random state
 
 # Bit generators whose state numpy can restore by name; PCG64 is default_rng's.
@@ -648,6 +690,7 @@ class Evolution:
         )
         self._history: list[Record] = [_record(genomes, "initial", settings, rng_state=state)]
         self._current = 0
+        self._pair_cache: dict[int, np.ndarray] = {}
         if self.path is not None and self.autosave:
             if os.path.exists(self.path) and not overwrite:
                 raise FileExistsError(
@@ -721,7 +764,9 @@ class Evolution:
         pop = self._history[self._current].genomes
         sel, rej = _selection(selected, rejected, pop.shape[0])
         state = self._rng.bit_generator.state
-        genomes, parents, mutated = _breed(pop, sel, settings, self._rng)
+        genomes, parents, mutated = _next_generation(
+            pop, sel, rej, settings, self._rng, self._earlier_pairs(len(self._history))
+        )
         self._settings = settings
         self._append(_record(
             genomes, "bred", settings, parent_generation=self._current, selected=sel,
@@ -824,8 +869,45 @@ class Evolution:
             )
         if record.kind == "bred":
             pop = self._history[record.parent_generation].genomes
-            return _breed(pop, record.selected, s, rng)[0]
+            index = self._generation_index(generation)
+            return _next_generation(
+                pop, record.selected, record.rejected, s, rng, self._earlier_pairs(index)
+            )[0]
         return record.genomes.copy()
+
+    # ------------------------------------------------------------------ taste
+
+    def preference(self) -> _preference.Preference:
+        """The preference model fitted on every selection in the history, oldest first.
+
+        Every ``"bred"`` record counts, on every branch: its selected figures are preferred
+        to the unmarked ones and those to the rejected ones (see `humevo.preference.fit`).
+        """
+        return _preference._fit(
+            self._earlier_pairs(len(self._history)), _preference.REGULARIZATION,
+            _preference.DECAY,
+        )
+
+    def explain(self, top: int = 5) -> _preference.Explanation:
+        """The genes the person seems to be steering, strongest first.
+
+        Returns a `humevo.preference.Explanation`; ``str()`` of it reads like
+        ``"taller, heavier, wider hips"``.
+        """
+        return _preference.explain(self.preference(), top=top)
+
+    def _earlier_pairs(self, end: int) -> list[np.ndarray]:
+        """Pairwise differences of each ``"bred"`` record in ``history[:end]``, cached."""
+        cache = self._pair_cache  # records are immutable and only appended
+        out = []
+        for i, record in enumerate(self._history[:end]):
+            if record.kind != "bred":
+                continue
+            if i not in cache:
+                pop = self._history[record.parent_generation].genomes
+                cache[i] = _pairs_of(pop, record.selected, record.rejected)
+            out.append(cache[i])
+        return out
 
     # ------------------------------------------------------------------ sessions
 
@@ -888,6 +970,7 @@ class Evolution:
         run.autosave = bool(autosave)
         run._history = records
         run._current = current
+        run._pair_cache = {}
         return run
 
     def save(self, path=None) -> None:

@@ -1,0 +1,469 @@
+"""A learned model of a person's taste from their selections (paper section 4, future work).
+
+Every bred generation says "these figures over those": each selected figure is preferred to
+each figure left unmarked, and each unmarked figure to each rejected one (so a selected
+figure beats a rejected one twice over, "strongly not chosen"). `fit` turns those pairs into
+a Bradley-Terry model with a linear utility on the 96 genes, ``u(x) = w . (x - 0.5)``,
+fitted by L2-regularised Newton steps on the pairwise logistic loss; older generations count
+for less (``decay`` per generation), since taste and the population both move. `propose`
+picks a population from an oversampled set of bred candidates, trading predicted utility
+against diversity; `explain` names the genes the model thinks the person is steering.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from humevo.genes import DEFAULT_ALLELE, GENE_NAMES, N_GENES, as_genomes
+
+__all__ = [
+    "Preference",
+    "Steer",
+    "Explanation",
+    "pairs",
+    "fit",
+    "propose",
+    "explain",
+    "phrase",
+]
+
+#: Regularisation strength of `fit` (the prior precision of every gene weight).
+REGULARIZATION = 0.5
+#: Weight of a generation relative to the next one in `fit` (1 weighs all alike).
+DECAY = 0.85
+
+_NEWTON_STEPS = 25
+_NEWTON_TOL = 1e-10
+
+
+# --------------------------------------------------------------------------- the model
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Preference:
+    """A fitted linear Bradley-Terry utility over genomes.
+
+    Attributes
+    ----------
+    weights : ndarray of shape (96,), read-only
+        Utility gained per unit of each allele; ``P(a preferred to b) = sigmoid(u(a) - u(b))``.
+    n_pairs : int
+        Number of pairwise comparisons the model was fitted on.
+    n_generations : int
+        Number of generations (selections) those pairs came from.
+    regularization, decay : float
+        The fit's L2 strength and per-generation discount.
+    """
+
+    weights: np.ndarray
+    n_pairs: int = 0
+    n_generations: int = 0
+    regularization: float = REGULARIZATION
+    decay: float = DECAY
+
+    def utility(self, genomes) -> np.ndarray:
+        """Predicted utility of genomes (higher is preferred).
+
+        Parameters
+        ----------
+        genomes : ndarray of shape (96,) or (N, 96)
+
+        Returns
+        -------
+        utility : float or ndarray of shape (N,)
+        """
+        arr, single = as_genomes(genomes, name="genomes")
+        u = (arr - DEFAULT_ALLELE) @ self.weights
+        return float(u[0]) if single else u
+
+    def probability(self, a, b) -> np.ndarray:
+        """Predicted probability that ``a`` is preferred to ``b``, row by row.
+
+        Parameters
+        ----------
+        a, b : ndarray of shape (96,) or (N, 96)
+
+        Returns
+        -------
+        p : float or ndarray of shape (N,)
+        """
+        return _sigmoid(np.asarray(self.utility(a)) - np.asarray(self.utility(b)))
+
+    @property
+    def trained(self) -> bool:
+        """Whether the model has seen any comparison."""
+        return self.n_pairs > 0
+
+
+def empty() -> Preference:
+    """The model before any selection: every weight 0, every figure equally liked."""
+    return Preference(weights=_readonly(np.zeros(N_GENES)))
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr = np.array(arr, dtype=np.float64, copy=True)
+    arr.flags.writeable = False
+    return arr
+
+
+def _sigmoid(z):
+    # Split by sign so neither branch overflows in exp.
+    z = np.asarray(z, dtype=np.float64)
+    out = np.empty_like(z)
+    pos = z >= 0
+    out[pos] = 1.0 / (1.0 + np.exp(-z[pos]))
+    ez = np.exp(z[~pos])
+    out[~pos] = ez / (1.0 + ez)
+    return out[()] if out.ndim == 0 else out
+
+
+# --------------------------------------------------------------------------- data
+
+
+def pairs(population, selected, rejected=()) -> np.ndarray:
+    """Pairwise preferences implied by one selection, as genome differences.
+
+    Parameters
+    ----------
+    population : ndarray of shape (M, 96)
+        The generation the person judged.
+    selected, rejected : sequence of int
+        Indices into ``population``; disjoint.
+
+    Returns
+    -------
+    differences : ndarray of shape (P, 96)
+        ``winner - loser`` for every selected-over-unmarked, selected-over-rejected and
+        unmarked-over-rejected pair; ``P`` is 0 when every figure was selected.
+    """
+    pop, _ = as_genomes(population, name="population")
+    sel, rej = _check_choice(selected, rejected, pop.shape[0])
+    return _pairs(pop, sel, rej)
+
+
+def _check_choice(selected, rejected, size):
+    out = []
+    for name, values in (("selected", selected), ("rejected", rejected)):
+        arr = np.asarray(list(values) if not isinstance(values, np.ndarray) else values)
+        if arr.size and (arr.dtype.kind not in "iu" or arr.ndim != 1):
+            raise TypeError(f"{name} must be a sequence of integer figure indices, got {values!r}")
+        arr = arr.astype(np.intp).reshape(-1)
+        if arr.size and (arr.min() < 0 or arr.max() >= size):
+            raise ValueError(f"{name} indices must lie in [0, {size - 1}], got {arr.tolist()}")
+        if np.unique(arr).size != arr.size:
+            raise ValueError(f"{name} repeats a figure index: {arr.tolist()}")
+        out.append(arr)
+    if np.intersect1d(out[0], out[1]).size:
+        raise ValueError("a figure cannot be both selected and rejected")
+    return out[0], out[1]
+
+
+def _pairs(pop, sel, rej) -> np.ndarray:
+    unmarked = np.setdiff1d(np.arange(pop.shape[0]), np.concatenate([sel, rej]))
+    blocks = []
+    for win, lose in ((sel, unmarked), (sel, rej), (unmarked, rej)):
+        if win.size and lose.size:
+            blocks.append((pop[win][:, None, :] - pop[lose][None, :, :]).reshape(-1, N_GENES))
+    if not blocks:
+        return np.zeros((0, N_GENES))
+    return np.concatenate(blocks)
+
+
+# --------------------------------------------------------------------------- fitting
+
+
+def fit(choices: Iterable, *, regularization: float = REGULARIZATION, decay: float = DECAY,
+        init: Preference | None = None) -> Preference:
+    """Fit the preference model to a sequence of selections, oldest first.
+
+    Minimises ``sum_p c_p log(1 + exp(-w . d_p)) + regularization / 2 |w|^2`` over the
+    pairwise differences ``d_p`` of every selection (see `pairs`), where a pair from the
+    ``k``-th newest selection weighs ``decay ** k``. A convex problem: Newton steps from
+    ``init`` (default all zero) converge in a handful of iterations, so the result does not
+    depend on the starting point beyond round-off.
+
+    Parameters
+    ----------
+    choices : iterable of (population, selected, rejected)
+        ``population`` of shape (M, 96) and index sequences into it, oldest first.
+    regularization : float
+        L2 strength, > 0.
+    decay : float
+        Per-generation discount in (0, 1].
+    init : Preference or None
+        Warm start.
+
+    Returns
+    -------
+    model : Preference
+    """
+    regularization = float(regularization)
+    decay = float(decay)
+    if not np.isfinite(regularization) or regularization <= 0:
+        raise ValueError(f"regularization must be a finite number > 0, got {regularization!r}")
+    if not np.isfinite(decay) or not 0 < decay <= 1:
+        raise ValueError(f"decay must be in (0, 1], got {decay!r}")
+    if init is not None and not isinstance(init, Preference):
+        raise TypeError(f"init must be a Preference or None, got {type(init).__name__}")
+    blocks = []
+    for k, choice in enumerate(choices):
+        try:
+            population, selected, rejected = choice
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"choices[{k}] must be a (population, selected, rejected) triple"
+            ) from None
+        blocks.append(pairs(population, selected, rejected))
+    w0 = None if init is None else init.weights
+    return _fit(blocks, regularization, decay, w0)
+
+
+def _fit(blocks: Sequence[np.ndarray], regularization, decay, w0=None) -> Preference:
+    n_gen = len(blocks)
+    if blocks:
+        diffs = np.concatenate(blocks)
+        ages = np.repeat(np.arange(n_gen - 1, -1, -1), [len(b) for b in blocks])
+        c = decay ** ages
+    else:
+        diffs, c = np.zeros((0, N_GENES)), np.zeros(0)
+    w = np.zeros(N_GENES) if w0 is None else np.array(w0, dtype=np.float64)
+    if len(diffs):
+        eye = regularization * np.eye(N_GENES)
+        for _ in range(_NEWTON_STEPS):
+            p = _sigmoid(diffs @ w)  # P(winner beats loser)
+            grad = diffs.T @ (c * (p - 1.0)) + regularization * w
+            hess = (diffs.T * (c * p * (1.0 - p))) @ diffs + eye
+            step = np.linalg.solve(hess, grad)
+            w -= step
+            if float(step @ step) < _NEWTON_TOL:
+                break
+    else:
+        w[:] = 0.0
+    return Preference(
+        weights=_readonly(w), n_pairs=int(len(diffs)), n_generations=n_gen,
+        regularization=regularization, decay=decay,
+    )
+
+
+# --------------------------------------------------------------------------- proposing
+
+
+def propose(candidates, model: Preference, *, population: int, guidance: float,
+            rng: np.random.Generator, keep: int = 0) -> np.ndarray:
+    """Choose ``population`` of the candidates, balancing predicted taste and diversity.
+
+    Greedy: each pick maximises ``guidance * utility + (1 - guidance) * novelty``, where
+    ``utility`` is the model's prediction rescaled to [0, 1] over the candidates and
+    ``novelty`` is the gene-space distance to the nearest figure already picked, rescaled
+    to [0, 1] (farthest-point sampling). Guidance 1 takes the best predicted figures;
+    guidance 0 spreads the picks as widely as possible. Ties break at random.
+
+    Parameters
+    ----------
+    candidates : ndarray of shape (C, 96)
+        Bred candidates, ``C >= population``.
+    model : Preference
+    population : int
+        Number of figures to choose, in [1, C].
+    guidance : float
+        Balance in [0, 1].
+    rng : numpy.random.Generator
+        Breaks ties.
+    keep : int
+        The first ``keep`` candidates are chosen first, unconditionally (elites), in
+        [0, population].
+
+    Returns
+    -------
+    chosen : ndarray of int, shape (population,)
+        Indices into ``candidates``, in the order picked; the first ``keep`` are
+        ``0 .. keep - 1``.
+    """
+    cand, _ = as_genomes(candidates, name="candidates")
+    if not isinstance(model, Preference):
+        raise TypeError(f"model must be a Preference, got {type(model).__name__}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    c = cand.shape[0]
+    for name, value, lo, hi in (("population", population, 1, c), ("keep", keep, 0, population)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
+        if not lo <= value <= hi:
+            raise ValueError(f"{name} must be in [{lo}, {hi}] for {c} candidates, got {value}")
+    if isinstance(guidance, bool) or not isinstance(guidance, (int, float, np.number)) or not (
+        0.0 <= float(guidance) <= 1.0
+    ):
+        raise ValueError(f"guidance must be a number in [0, 1], got {guidance!r}")
+    return _propose(cand, model.weights, int(population), float(guidance), rng, int(keep))
+
+
+def _propose(cand, weights, population, guidance, rng, keep=0) -> np.ndarray:
+    c = cand.shape[0]
+    u = (cand - DEFAULT_ALLELE) @ weights
+    span = np.ptp(u)
+    utility = (u - u.min()) / span if span > 0 else np.zeros(c)
+    # Random order breaks ties fairly; argmax then takes the first of equal scores.
+    order = rng.permutation(c)
+    cand, utility = cand[order], utility[order]
+    taken = np.zeros(c, dtype=bool)
+    nearest = np.full(c, np.inf)
+    chosen = []
+
+    def take(i):
+        chosen.append(i)
+        taken[i] = True
+        np.minimum(nearest, np.linalg.norm(cand - cand[i], axis=1), out=nearest)
+
+    for j in range(keep):
+        take(int(np.flatnonzero(order == j)[0]))
+    while len(chosen) < population:
+        if chosen:
+            free = nearest[~taken]
+            top = free.max()
+            novelty = nearest / top if top > 0 else np.zeros(c)
+        else:
+            novelty = np.ones(c)
+        score = guidance * utility + (1.0 - guidance) * novelty
+        score[taken] = -np.inf
+        take(int(np.argmax(score)))
+    return order[np.asarray(chosen, dtype=np.intp)]
+
+
+# --------------------------------------------------------------------------- explaining
+
+
+@dataclass(frozen=True, slots=True)
+class Steer:
+    """One gene the model thinks the person is steering.
+
+    Attributes
+    ----------
+    gene : str
+        Gene name (`humevo.genes.GENE_NAMES`).
+    index : int
+        Its position in the genome.
+    direction : int
+        +1 when the person favours higher alleles, -1 lower.
+    weight : float
+        The model's weight (utility per unit allele).
+    share : float
+        ``|weight|`` as a fraction of the sum over all genes.
+    phrase : str
+        Plain words, e.g. ``"taller"`` or ``"wider hips"``.
+    """
+
+    gene: str
+    index: int
+    direction: int
+    weight: float
+    share: float
+    phrase: str
+
+
+@dataclass(frozen=True, slots=True)
+class Explanation:
+    """What the model has learned, strongest first; ``str()`` gives `text`.
+
+    Attributes
+    ----------
+    steers : tuple of Steer
+    text : str
+        E.g. ``"taller, heavier, wider hips"``, or a note that nothing is learned yet.
+    """
+
+    steers: tuple[Steer, ...]
+    text: str
+
+    def __str__(self) -> str:
+        return self.text
+
+
+_HIGH = {
+    "weight": ("heavier", "lighter"),
+    "height": ("taller", "shorter"),
+    "muscle": ("more muscular", "less muscular"),
+    "age": ("older", "younger"),
+    "gender": ("more masculine", "more feminine"),
+}
+_DIM = {
+    "length": ("longer", "shorter"),
+    "width": ("wider", "narrower"),
+    "depth": ("deeper", "shallower"),
+    "thickness": ("thicker", "thinner"),
+    "size": ("bigger", "smaller"),
+}
+_NOUN = {
+    "pelvis": "hips", "lower_trunk": "waist", "upper_trunk": "chest", "neck": "neck",
+    "head": "head", "shoulder": "shoulders", "upper_arm": "upper arms",
+    "forearm": "forearms", "hand": "hands", "thigh": "thighs", "calf": "calves",
+    "foot": "feet", "legs": "legs", "arms": "arms", "trunk": "torso",
+}
+_PART_NOUN = {"upper_trunk": "upper torso", "lower_trunk": "lower torso"}
+_OTHER = {
+    "posture.pelvic_tilt": ("more pelvic tilt", "less pelvic tilt"),
+    "posture.back_arch": ("more arched back", "straighter back"),
+    "chest.size": ("bigger bust", "smaller bust"),
+    "chest.depth": ("deeper bust", "flatter bust"),
+    "chest.orientation": ("bust turned up", "bust turned down"),
+    "chest.curvature": ("rounder bust", "flatter bust curve"),
+}
+
+
+def phrase(gene: str, direction: int) -> str:
+    """Plain words for moving ``gene`` up (``direction`` +1) or down (-1).
+
+    Examples
+    --------
+    >>> phrase("height", 1), phrase("segment.pelvis.width", 1), phrase("part.legs.length", -1)
+    ('taller', 'wider hips', 'shorter legs')
+    """
+    if gene not in GENE_NAMES:
+        raise ValueError(f"unknown gene name {gene!r}; see humevo.genes.GENE_NAMES")
+    if direction not in (1, -1):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    pick = 0 if direction > 0 else 1
+    if gene in _HIGH:
+        return _HIGH[gene][pick]
+    if gene in _OTHER:
+        return _OTHER[gene][pick]
+    layer, name, dim = gene.split(".")
+    noun = _PART_NOUN.get(name, _NOUN[name]) if layer == "part" else _NOUN[name]
+    return f"{_DIM[dim][pick]} {noun}"
+
+
+def explain(model: Preference, top: int = 5) -> Explanation:
+    """The genes the model weighs most, with direction and plain words.
+
+    Parameters
+    ----------
+    model : Preference
+    top : int
+        Number of genes to name, >= 1.
+
+    Returns
+    -------
+    explanation : Explanation
+        ``steers`` strongest first; ``text`` joins their phrases, e.g.
+        ``"taller, heavier, wider hips"``.
+    """
+    if not isinstance(model, Preference):
+        raise TypeError(f"model must be a Preference, got {type(model).__name__}")
+    if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or top < 1:
+        raise ValueError(f"top must be an integer >= 1, got {top!r}")
+    w = model.weights
+    total = float(np.abs(w).sum())
+    if not model.trained or total == 0.0:
+        return Explanation((), "no preference learned yet (select some figures)")
+    order = np.argsort(-np.abs(w), kind="stable")[: int(top)]
+    steers = tuple(
+        Steer(
+            gene=GENE_NAMES[i], index=int(i), direction=1 if w[i] > 0 else -1,
+            weight=float(w[i]), share=float(abs(w[i]) / total),
+            phrase=phrase(GENE_NAMES[i], 1 if w[i] > 0 else -1),
+        )
+        for i in order
+    )
+    return Explanation(steers, ", ".join(s.phrase for s in steers))
