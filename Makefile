@@ -37,6 +37,7 @@ test: $(VENV)/.test chromium lint
 
 bench: $(VENV)/.test
 	$(BIN)/python benchmarks/bench_mesh.py
+	$(BIN)/python benchmarks/bench_evolution.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

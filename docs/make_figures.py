@@ -1,0 +1,25 @@
+"""Regenerate the README picture: ``python docs/make_figures.py`` writes docs/bodies.png."""
+
+from pathlib import Path
+
+import humevo
+from humevo.cli_session import render_sheet
+
+#: The bodies in the picture, left to right (genes not named stay at 0.5).
+BODIES = {
+    "default": {},
+    "female": {"gender": 0.0},
+    "male": {"gender": 1.0},
+    "heavy": {"weight": 1.0},
+    "young": {"age": 0.0},
+    "tall and strong": {"height": 1.0, "muscle": 1.0},
+    "old and thin": {"age": 1.0, "weight": 0.0},
+}
+
+if __name__ == "__main__":
+    genomes = [humevo.genome_from_mapping(genes) for genes in BODIES.values()]
+    meshes = humevo.mesh(genomes, resolution=0.01)
+    out = Path(__file__).with_name("bodies.png")
+    render_sheet(meshes, out, title="  ".join(f"#{i} {n}" for i, n in enumerate(BODIES)),
+                 side=False, columns=len(BODIES), dpi=70)
+    print(out)
