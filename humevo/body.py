@@ -43,6 +43,8 @@ class Bodies:
         Superellipsoid exponent (2 is an ellipsoid).
     strength : ndarray of shape (B,)
     iso_level : float
+    symmetric : bool
+        Every figure mirrors exactly across X = 0 (the mesher then meshes one half).
     """
 
     joints: np.ndarray
@@ -54,6 +56,7 @@ class Bodies:
     exponent: np.ndarray
     strength: np.ndarray
     iso_level: float
+    symmetric: bool = False
 
     def __len__(self) -> int:
         return self.centers.shape[0]
@@ -202,6 +205,7 @@ def _place(genomes: np.ndarray, model: Model) -> Bodies:
         exponent=exponent,
         strength=np.asarray(model.ball_strength),
         iso_level=model.iso_level,
+        symmetric=model.is_symmetric,
     )
 
 

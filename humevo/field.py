@@ -27,11 +27,18 @@ def kernel(r2):
     return t * t * t
 
 
-def grid_for(bodies: Bodies, i: int, voxel: float, pad: int = 2) -> Grid:
-    """Smallest grid of spacing ``voxel`` that holds figure ``i``'s support boxes, padded."""
+def grid_for(bodies: Bodies, i: int, voxel: float, pad: int = 2, *, half: bool = False) -> Grid:
+    """Smallest grid of spacing ``voxel`` that holds figure ``i``'s support boxes, padded.
+
+    Samples sit at integer multiples of ``voxel``, so X = 0 is a sample plane. With
+    ``half``, the grid covers only X >= -voxel: the right half of a symmetric figure
+    plus one plane beyond the mirror plane for central gradients there.
+    """
     lo = (bodies.centers[i] - bodies.half_extent[i]).min(axis=0)
     hi = (bodies.centers[i] + bodies.half_extent[i]).max(axis=0)
     start = np.floor(lo / voxel) - pad
+    if half:
+        start[0] = -1.0
     stop = np.ceil(hi / voxel) + pad
     shape = tuple(int(v) for v in (stop - start + 1))
     return Grid(origin=start * voxel, voxel=float(voxel), shape=shape)

@@ -112,35 +112,75 @@ def crossing_mask(inside: np.ndarray, boxes=None) -> np.ndarray:
 _BOXED_MASK_SAMPLES = 2_000_000
 
 
-def mesh_field(field: np.ndarray, grid: Grid, level: float, boxes=None) -> Mesh:
+def mesh_field(field: np.ndarray, grid: Grid, level: float, boxes=None, *,
+               mirror: bool = False) -> Mesh:
     """Mesh the ``level`` iso-surface of a field that is larger inside.
 
-    ``boxes`` (see :func:`crossing_mask`) bounds where the field can exceed
-    ``level``; the grid must have at least one sample of padding around them.
+    Parameters
+    ----------
+    field : ndarray of shape (X, Y, Z), float32
+    grid : Grid
+        Where the samples sit.
+    level : float
+    boxes : pair of int arrays of shape (B, 3), optional
+        Bounds where the field can exceed ``level`` (see :func:`crossing_mask`);
+        the grid must have at least one sample of padding around them.
+    mirror : bool
+        The grid is the X >= 0 half of a figure symmetric across X = 0, starting one
+        sample plane before X = 0 (``grid_for(..., half=True)``): mesh that half and
+        join it to its mirror image along X = 0.
     """
     inside = field > level
     mask = crossing_mask(inside, boxes if field.size > _BOXED_MASK_SAMPLES else None)
+    if mirror:
+        if grid.origin[0] != -grid.voxel:
+            raise ValueError("a mirrored grid must start one voxel before X = 0")
+        mask[1] = False  # cells between X = -voxel and 0 belong to the other half
     if not mask.any():
         raise ValueError("the field has no surface at this level")
     verts, faces, normals, _ = marching_cubes(
-        field, level=level, spacing=(grid.voxel,) * 3, gradient_direction="ascent", mask=mask,
+        field, level=level, gradient_direction="ascent", mask=mask,
     )
-    verts += grid.origin
-    return Mesh(
-        vertices=verts.astype(np.float32),
-        faces=faces.astype(np.uint32),
-        normals=normals.astype(np.float32),
-    )
+    # Index units to metres: samples sit at integer multiples of the voxel size.
+    start = np.rint(grid.origin / grid.voxel)
+    verts = ((verts + start) * grid.voxel).astype(np.float32)
+    faces = faces.astype(np.uint32)
+    normals = normals.astype(np.float32)
+    if mirror:
+        verts, faces, normals = _join_mirror(verts, faces, normals)
+    return Mesh(vertices=verts, faces=faces, normals=normals)
+
+
+def _join_mirror(verts, faces, normals):
+    """Join a half mesh (X >= 0, open along X = 0) to its mirror image across X = 0.
+
+    Vertices on the mirror plane have X exactly 0 (they lie on grid edges in the
+    sample plane X = 0) and are shared by both halves, so the result is closed.
+    """
+    on_plane = verts[:, 0] == 0.0
+    off = ~on_plane
+    n = len(verts)
+    image = np.arange(n, dtype=np.uint32)
+    image[off] = n + np.arange(int(off.sum()), dtype=np.uint32)
+    flip = np.array([-1.0, 1.0, 1.0], np.float32)
+    normals = normals.copy()
+    normals[on_plane, 0] = 0.0  # exact by symmetry
+    normals[on_plane] /= np.linalg.norm(normals[on_plane], axis=1, keepdims=True)
+    all_verts = np.concatenate([verts, verts[off] * flip])
+    all_normals = np.concatenate([normals, normals[off] * flip])
+    mirrored = image[faces[:, ::-1]]  # reflection flips handedness: reverse the winding
+    return all_verts, np.concatenate([faces, mirrored]), all_normals
 
 
 def mesh_bodies(bodies: Bodies, resolution="preview") -> list[Mesh]:
-    """Mesh every figure of placed ``bodies``."""
+    """Mesh every figure of placed ``bodies`` (one half and its mirror when symmetric)."""
     h = voxel_size(resolution)
     out = []
     for i in range(len(bodies)):
-        grid = grid_for(bodies, i, h)
+        grid = grid_for(bodies, i, h, half=bodies.symmetric)
         field = sample(bodies, i, grid)
-        out.append(mesh_field(field, grid, bodies.iso_level, ball_boxes(bodies, i, grid)))
+        out.append(mesh_field(field, grid, bodies.iso_level, ball_boxes(bodies, i, grid),
+                              mirror=bodies.symmetric))
     return out
 
 

@@ -131,6 +131,27 @@ class Model:
         ratio = np.clip(self.iso_level / self.ball_strength, 0.0, 1.0 - 1e-9)
         return 1.0 / np.sqrt(1.0 - np.cbrt(ratio))
 
+    @property
+    def is_symmetric(self) -> bool:
+        """Whether every body built from this model mirrors exactly across X = 0.
+
+        Left/right segments and mirrored balls are symmetric by construction; a
+        centre segment is symmetric when its joint and its unmirrored balls sit on
+        X = 0 and their rotations do not mix X with Y or Z. Posture turns about X
+        and keeps the symmetry.
+        """
+        centre_seg = np.array([s == "center" for s in self.segment_side])
+        if np.any(self.joint_rest[centre_seg, 0] != 0.0):
+            return False
+        mirrored = {n[2:] for n in self.ball_names if n.startswith("r_")}
+        for b, name in enumerate(self.ball_names):
+            if name.startswith(("l_", "r_")) and name[2:] in mirrored:
+                continue
+            r = self.ball_rotation[b]
+            if self.ball_center[b, 0] != 0.0 or np.any(r[0, 1:] != 0) or np.any(r[1:, 0] != 0):
+                return False
+        return True
+
     @classmethod
     def from_data(cls, prototype: dict | None = None, designer: dict | None = None) -> Model:
         """Build a model from prototype and designer dictionaries (defaults: shipped)."""

@@ -35,6 +35,9 @@ REGULARIZATION = 0.5
 #: Weight of a generation relative to the next one in `fit` (1 weighs all alike).
 DECAY = 0.85
 
+#: Feature map: "linear" (centred genes) or "quadratic" (centred genes and their squares,
+#: an ideal-point model that can learn a preferred allele inside the range).
+FEATURES = "quadratic"
 _NEWTON_STEPS = 25
 _NEWTON_TOL = 1e-10
 
@@ -76,7 +79,7 @@ class Preference:
         utility : float or ndarray of shape (N,)
         """
         arr, single = as_genomes(genomes, name="genomes")
-        u = (arr - DEFAULT_ALLELE) @ self.weights
+        u = _features(arr) @ self.weights
         return float(u[0]) if single else u
 
     def probability(self, a, b) -> np.ndarray:
@@ -100,7 +103,19 @@ class Preference:
 
 def empty() -> Preference:
     """The model before any selection: every weight 0, every figure equally liked."""
-    return Preference(weights=_readonly(np.zeros(N_GENES)))
+    return Preference(weights=_readonly(np.zeros(_n_features())))
+
+
+def _n_features() -> int:
+    return N_GENES * (2 if FEATURES == "quadratic" else 1)
+
+
+def _features(genomes: np.ndarray) -> np.ndarray:
+    """Feature map, shape (N, F): centred genes, then (quadratic) their squares."""
+    x = genomes - DEFAULT_ALLELE
+    if FEATURES == "quadratic":
+        return np.concatenate([x, x * x], axis=-1)
+    return x
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -162,13 +177,15 @@ def _check_choice(selected, rejected, size):
 
 
 def _pairs(pop, sel, rej) -> np.ndarray:
+    pop = _features(pop)
+    f = pop.shape[1]
     unmarked = np.setdiff1d(np.arange(pop.shape[0]), np.concatenate([sel, rej]))
     blocks = []
     for win, lose in ((sel, unmarked), (sel, rej), (unmarked, rej)):
         if win.size and lose.size:
-            blocks.append((pop[win][:, None, :] - pop[lose][None, :, :]).reshape(-1, N_GENES))
+            blocks.append((pop[win][:, None, :] - pop[lose][None, :, :]).reshape(-1, f))
     if not blocks:
-        return np.zeros((0, N_GENES))
+        return np.zeros((0, f))
     return np.concatenate(blocks)
 
 
@@ -228,10 +245,11 @@ def _fit(blocks: Sequence[np.ndarray], regularization, decay, w0=None) -> Prefer
         ages = np.repeat(np.arange(n_gen - 1, -1, -1), [len(b) for b in blocks])
         c = decay ** ages
     else:
-        diffs, c = np.zeros((0, N_GENES)), np.zeros(0)
-    w = np.zeros(N_GENES) if w0 is None else np.array(w0, dtype=np.float64)
+        diffs, c = np.zeros((0, _n_features())), np.zeros(0)
+    f = diffs.shape[1]
+    w = np.zeros(f) if w0 is None else np.array(w0, dtype=np.float64)
     if len(diffs):
-        eye = regularization * np.eye(N_GENES)
+        eye = regularization * np.eye(f)
         for _ in range(_NEWTON_STEPS):
             p = _sigmoid(diffs @ w)  # P(winner beats loser)
             grad = diffs.T @ (c * (p - 1.0)) + regularization * w
@@ -302,7 +320,7 @@ def propose(candidates, model: Preference, *, population: int, guidance: float,
 
 def _propose(cand, weights, population, guidance, rng, keep=0) -> np.ndarray:
     c = cand.shape[0]
-    u = (cand - DEFAULT_ALLELE) @ weights
+    u = _features(cand) @ weights
     span = np.ptp(u)
     utility = (u - u.min()) / span if span > 0 else np.zeros(c)
     # Random order breaks ties fairly; argmax then takes the first of equal scores.

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
@@ -117,3 +118,35 @@ def test_resolution_presets():
     assert voxel_size("export") == pytest.approx(0.005)
     assert voxel_size("0.01") == 0.01
     assert default_model().iso_level == 0.25
+
+
+def test_mirrored_half_mesh_equals_the_full_mesh():
+    import dataclasses
+
+    bodies = humevo.place(humevo.random_genomes(2, rng=11))
+    assert bodies.symmetric
+    full = mesh_bodies(dataclasses.replace(bodies, symmetric=False), "preview")
+    half = mesh_bodies(bodies, "preview")
+    for a, b in zip(full, half, strict=True):
+        check_mesh(b)
+        assert len(a.faces) == len(b.faces)
+        volumes = [trimesh.Trimesh(m.vertices.astype(np.float64), m.faces, process=False).volume
+                   for m in (a, b)]
+        # same vertices; marching cubes may split an ambiguous cell differently from its
+        # mirror image, so the triangulations (and volumes) differ very slightly
+        assert volumes[1] == pytest.approx(volumes[0], rel=1e-3)
+        d, _ = cKDTree(a.vertices).query(b.vertices)
+        assert d.max() < 1e-5
+
+
+def test_asymmetric_prototype_is_meshed_whole():
+    from humevo.model import Model, load_prototype_data
+
+    proto = load_prototype_data()
+    proto["metaballs"][0]["center"] = [0.03, 0.93, 0.0]  # pelvis ball off the mirror plane
+    model = Model.from_data(proto)
+    assert not model.is_symmetric and default_model().is_symmetric
+    m = humevo.mesh(humevo.default_genome(), model=model)
+    check_mesh(m)
+    pelvis = m.vertices[np.abs(m.vertices[:, 1] - 0.93) < 0.01]
+    assert pelvis[:, 0].max() > -pelvis[:, 0].min() + 0.01  # wider on the +X side
