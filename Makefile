@@ -32,7 +32,12 @@ lab: $(VENV)/.notebook
 lint: $(VENV)/.test
 	$(BIN)/ruff check humevo widgets tests benchmarks
 
-test: $(VENV)/.test chromium lint
+# The Khronos glTF validator checks exported GLB files (tests/test_gltf_validator.py).
+$(VENV)/node_modules/gltf-validator: $(BIN)/python
+	command -v npm >/dev/null 2>&1 && npm install --silent --no-audit --no-fund --prefix $(VENV) gltf-validator@2.0.0-dev.3.10 || \
+		echo "could not install gltf-validator with npm: its test will be skipped"
+
+test: $(VENV)/.test $(VENV)/node_modules/gltf-validator chromium lint
 	$(BIN)/python -m pytest --nbval-lax
 
 bench: $(VENV)/.test

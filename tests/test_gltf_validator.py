@@ -1,0 +1,33 @@
+"""GLB files pass the Khronos glTF 2.0 validator (the reference validator three.js and
+Blender's importer are checked against). `make test` installs it into .venv with npm."""
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+import humevo
+
+VALIDATOR = Path(__file__).resolve().parents[1] / ".venv" / "node_modules" / "gltf-validator"
+SCRIPT = """
+const v = require(process.argv[1]); const fs = require('fs');
+v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[2])))
+ .then(r => console.log(JSON.stringify(r.issues)));
+"""
+
+pytestmark = pytest.mark.skipif(
+    shutil.which("node") is None or not VALIDATOR.is_dir(),
+    reason="needs node and .venv/node_modules/gltf-validator (make test installs them)",
+)
+
+
+@pytest.mark.parametrize("genome", ["default", "extreme"])
+def test_glb_passes_khronos_validator(tmp_path, genome):
+    g = humevo.default_genome() if genome == "default" else humevo.random_genomes(1, rng=7)[0]
+    path = humevo.export_mesh(humevo.mesh(g), tmp_path / "body.glb")
+    proc = subprocess.run(["node", "-e", SCRIPT, str(VALIDATOR), str(path)],
+                          capture_output=True, text=True, timeout=120, check=True)
+    issues = json.loads(proc.stdout)
+    assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"]
