@@ -1,0 +1,474 @@
+"""pythreejs adapter: the population grid in one WebGL renderer (paper section 3.2, Figure 8).
+
+Every pythreejs call of the widget layer lives in this module, so a move to another
+renderer is one file. The rest of ``humevo.widgets`` talks to :class:`PopulationView`
+with plain NumPy arrays and index lists.
+
+World frame: metres, +Y up, figures face +Z, feet at y = 0 in figure coordinates. The
+grid is a wall in the XY plane; each figure stands in its own cell ``Group`` whose
+origin is on the figure's vertical axis, so spinning the group turns the figure in place.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pythreejs as p3
+from ipywidgets import jslink
+
+#: Frames per revolution: the paper's Y-rotation expression ``($F - 1) * 6`` degrees.
+FRAMES = 60
+DEGREES_PER_FRAME = 360.0 / FRAMES
+
+#: Cell size of the grid in metres: figures are ~1.75 m tall and ~1.8 m across the arms.
+CELL_WIDTH = 2.1
+CELL_HEIGHT = 2.3
+FIGURE_MID_HEIGHT = 0.95
+FOV = 30.0
+ELEVATION_DEG = 8.0
+BACKGROUND = "#eef0f3"
+
+STATES = ("normal", "selected", "rejected", "editing")
+_COLORS = {
+    "normal": ("#d8c2ae", "#000000"),
+    "selected": ("#ff8a1c", "#8a3a00"),
+    "rejected": ("#5d6573", "#000000"),
+    "editing": ("#3d8bfd", "#0b2a66"),
+}
+_RING_COLORS = {"selected": "#ff6a00", "rejected": "#b3261e", "editing": "#1f63d6"}
+
+
+@dataclass(frozen=True, slots=True)
+class GridLayout:
+    """Cell positions and the camera that frames them.
+
+    Attributes
+    ----------
+    positions : tuple of (x, y, z)
+        World position of each cell origin (the figure's feet, on its vertical axis).
+    columns, rows : int
+        Grid shape; index ``i`` sits at row ``i // columns``, column ``i % columns``.
+    camera_position, target : (x, y, z)
+        Camera placement looking at ``target``.
+    fov : float
+        Vertical field of view in degrees.
+    """
+
+    positions: tuple[tuple[float, float, float], ...]
+    columns: int
+    rows: int
+    camera_position: tuple[float, float, float]
+    target: tuple[float, float, float]
+    fov: float
+
+
+def grid_layout(n: int, aspect: float) -> GridLayout:
+    """Lay ``n`` figures out in a grid that fills a view of width/height ``aspect``.
+
+    Parameters
+    ----------
+    n : int
+        Number of figures, >= 1.
+    aspect : float
+        Width over height of the view, > 0.
+
+    Returns
+    -------
+    layout : GridLayout
+    """
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    if not aspect > 0:
+        raise ValueError(f"aspect must be > 0, got {aspect}")
+    columns = max(1, min(n, round(math.sqrt(n * aspect * CELL_HEIGHT / CELL_WIDTH))))
+    rows = math.ceil(n / columns)
+    positions = []
+    for i in range(n):
+        r, c = divmod(i, columns)
+        x = (c - (columns - 1) / 2) * CELL_WIDTH
+        y = ((rows - 1) / 2 - r) * CELL_HEIGHT - FIGURE_MID_HEIGHT
+        positions.append((float(x), float(y), 0.0))
+    half = math.tan(math.radians(FOV) / 2)
+    width, height = columns * CELL_WIDTH, rows * CELL_HEIGHT
+    distance = 1.04 * max(height / 2 / half, width / 2 / (half * aspect)) + 0.6
+    elevation = math.radians(ELEVATION_DEG)
+    camera = (0.0, distance * math.sin(elevation), distance * math.cos(elevation))
+    return GridLayout(tuple(positions), columns, rows, camera, (0.0, 0.0, 0.0), FOV)
+
+
+def spin_quaternions(frames: np.ndarray) -> np.ndarray:
+    """Quaternions (x, y, z, w) turning a figure about +Y at frame ``F``: ``(F - 1) * 6`` deg.
+
+    Parameters
+    ----------
+    frames : ndarray of shape (K,)
+
+    Returns
+    -------
+    quaternions : ndarray of shape (K, 4), float32
+    """
+    angle = np.radians((np.asarray(frames, dtype=np.float64) - 1.0) * DEGREES_PER_FRAME)
+    q = np.zeros((angle.size, 4))
+    q[:, 1] = np.sin(angle / 2)
+    q[:, 3] = np.cos(angle / 2)
+    return q.astype(np.float32)
+
+
+def look_at_quaternion(position, target) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) of a camera at ``position`` looking at ``target``, +Y up.
+
+    The camera looks down its local -Z, as in three.js.
+    """
+    eye, at = np.asarray(position, float), np.asarray(target, float)
+    z = eye - at
+    z /= np.linalg.norm(z)
+    x = np.cross((0.0, 1.0, 0.0), z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    m = np.column_stack([x, y, z])  # world_from_camera rotation
+    w = math.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
+    if w < 1e-6:
+        raise ValueError("camera looking straight up or down is not supported")
+    qx = (m[2, 1] - m[1, 2]) / (4 * w)
+    qy = (m[0, 2] - m[2, 0]) / (4 * w)
+    qz = (m[1, 0] - m[0, 1]) / (4 * w)
+    return (float(qx), float(qy), float(qz), float(w))
+
+
+def figure_arrays(vertices, faces, normals) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validate and convert one mesh to the buffers sent to the browser.
+
+    Returns
+    -------
+    position : ndarray of shape (V, 3), float32
+    normal : ndarray of shape (V, 3), float32
+    index : ndarray of shape (3 F,), uint32
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float32)
+    n = np.ascontiguousarray(normals, dtype=np.float32)
+    f = np.ascontiguousarray(faces, dtype=np.uint32).reshape(-1)
+    if v.ndim != 2 or v.shape[1] != 3 or v.shape != n.shape:
+        raise ValueError(
+            f"vertices and normals must both have shape (V, 3), got {v.shape} and {n.shape}"
+        )
+    if f.size % 3 or (f.size and f.max() >= len(v)):
+        raise ValueError("faces must have shape (F, 3) and index existing vertices")
+    return v, n, f
+
+
+def payload_bytes(arrays: tuple[np.ndarray, np.ndarray, np.ndarray]) -> int:
+    """Bytes of the binary buffers one figure sends (positions + normals + index)."""
+    return int(sum(a.nbytes for a in arrays))
+
+
+class _Cell:
+    """One grid cell: a spinning group holding a figure mesh, a floor ring and a label."""
+
+    def __init__(self, index: int, arrays, materials: dict, ring_geometry, ring_materials):
+        position, normal, index_array = arrays
+        self.geometry = p3.BufferGeometry(
+            attributes={
+                "position": p3.BufferAttribute(array=position, normalized=False),
+                "normal": p3.BufferAttribute(array=normal, normalized=False),
+            },
+            index=p3.BufferAttribute(array=index_array, normalized=False),
+        )
+        self.vertex_count = len(position)
+        self.mesh = p3.Mesh(
+            geometry=self.geometry,
+            material=materials["normal"],
+            frustumCulled=False,
+            name=f"figure{index}",
+            position=_axis_offset(position),
+        )
+        # RingGeometry lies in XY; turn it -90 deg about X onto the floor.
+        s = math.sqrt(0.5)
+        self.ring = p3.Mesh(
+            geometry=ring_geometry,
+            material=ring_materials["selected"],
+            quaternion=(-s, 0.0, 0.0, s),
+            position=(0.0, 0.005, 0.0),
+            visible=False,
+            name=f"ring{index}",
+        )
+        self.label = p3.Sprite(
+            material=p3.SpriteMaterial(
+                map=p3.TextTexture(string=str(index), color="#30343b", size=64),
+                depthTest=False,
+            ),
+            position=(0.0, -0.17, 0.0),
+            scale=(0.32, 0.32, 1.0),
+            name=f"label{index}",
+        )
+        self.group = p3.Group(name=f"cell{index}", children=[self.mesh, self.ring, self.label])
+        self.state = "normal"
+
+    def set_arrays(self, arrays) -> None:
+        position, normal, index_array = arrays
+        attributes = self.geometry.attributes
+        # Order the three messages so the index never points past the vertices in between.
+        if len(position) >= self.vertex_count:
+            attributes["position"].array = position
+            attributes["normal"].array = normal
+            self.geometry.index.array = index_array
+        else:
+            self.geometry.index.array = index_array
+            attributes["position"].array = position
+            attributes["normal"].array = normal
+        self.vertex_count = len(position)
+        self.mesh.position = _axis_offset(position)
+        # The picker ray-casts against cached bounds; refresh them for the new shape.
+        self.geometry.exec_three_obj_method("computeBoundingSphere")
+        self.geometry.exec_three_obj_method("computeBoundingBox")
+
+
+def _axis_offset(position: np.ndarray) -> tuple[float, float, float]:
+    """Offset putting the figure's vertical axis (bounding-box centre in x, z) at the origin."""
+    if len(position) == 0:
+        return (0.0, 0.0, 0.0)
+    lo, hi = position.min(axis=0), position.max(axis=0)
+    return (-float(lo[0] + hi[0]) / 2, 0.0, -float(lo[2] + hi[2]) / 2)
+
+
+class PopulationView:
+    """The population as shaded meshes in a grid in ONE pythreejs ``Renderer``.
+
+    Parameters
+    ----------
+    width, height : int
+        Canvas size in CSS pixels.
+
+    Notes
+    -----
+    Geometry is updated by assigning whole new arrays to the existing buffer attributes of
+    a pool of meshes (never element-wise, which pythreejs does not send). Rotation is an
+    ``AnimationAction`` over one ``QuaternionKeyframeTrack`` per cell; its ``time`` is
+    ``jslink``-ed to a frame slider so turning runs in the browser without kernel round
+    trips.
+    """
+
+    def __init__(self, width: int = 960, height: int = 540):
+        self.width, self.height = int(width), int(height)
+        self._materials = {
+            state: p3.MeshPhongMaterial(
+                color=color, emissive=emissive, shininess=18, specular="#2a2a2a",
+                side="DoubleSide",
+            )
+            for state, (color, emissive) in _COLORS.items()
+        }
+        self._ring_geometry = p3.RingGeometry(innerRadius=0.5, outerRadius=0.64, thetaSegments=40)
+        self._ring_materials = {
+            state: p3.MeshBasicMaterial(color=color, side="DoubleSide")
+            for state, color in _RING_COLORS.items()
+        }
+        self._cells: list[_Cell] = []
+        self._count = 0
+        self._by_model: dict[str, int] = {}
+        self.root = p3.Group(name="population")
+        self.camera = p3.PerspectiveCamera(
+            position=(0.0, 2.0, 12.0), fov=FOV, aspect=self.width / self.height,
+            near=0.1, far=500.0,
+            children=[p3.DirectionalLight(color="white", intensity=0.75, position=(3, 5, 1))],
+        )
+        self.scene = p3.Scene(
+            children=[
+                self.root,
+                self.camera,
+                p3.AmbientLight(color="#ffffff", intensity=0.32),
+                p3.HemisphereLight(skyColor="#ffffff", groundColor="#8a7f74", intensity=0.25),
+            ],
+            background=BACKGROUND,
+        )
+        self.orbit = p3.OrbitControls(controlling=self.camera, screenSpacePanning=True)
+        self.picker = p3.Picker(controlling=self.root, event="click")
+        self.renderer = p3.Renderer(
+            scene=self.scene,
+            camera=self.camera,
+            controls=[self.orbit, self.picker],
+            width=self.width,
+            height=self.height,
+            antialias=True,
+        )
+        self._pick_callbacks: list[Callable[[int], None]] = []
+        self._resetting = False
+        self.picker.observe(self._on_picker_change, names=["object"])
+        self._mixer = None
+        self.action = None
+        self._time_links: list = []
+        self._time_sources: list = []
+        self._playing = False
+        self.layout: GridLayout | None = None
+
+    # -- geometry ---------------------------------------------------------------------
+
+    @property
+    def count(self) -> int:
+        """Number of figures shown."""
+        return self._count
+
+    def set_figures(self, arrays: Sequence) -> None:
+        """Show one figure per item of ``arrays``, in order.
+
+        Parameters
+        ----------
+        arrays : sequence of (position, normal, index) or None
+            Buffers from :func:`figure_arrays`; ``None`` keeps what a shown cell has.
+        """
+        n = len(arrays)
+        if n < 1:
+            raise ValueError("set_figures needs at least one figure")
+        old = len(self._cells)
+        grew = n > old
+        for i in range(min(old, n)):
+            if arrays[i] is not None:
+                self._cells[i].set_arrays(arrays[i])
+        for i in range(old, n):
+            if arrays[i] is None:
+                raise ValueError(f"figure {i} is new and needs its arrays")
+            cell = _Cell(i, arrays[i], self._materials, self._ring_geometry, self._ring_materials)
+            self._cells.append(cell)
+            self._by_model[cell.mesh.model_id] = i
+            self._by_model[cell.ring.model_id] = i
+            self._by_model[cell.label.model_id] = i
+        if grew:
+            self.root.children = tuple(c.group for c in self._cells)
+        if n != self._count:
+            self._count = n
+            self._relayout()
+        if grew:
+            self._rebuild_animation()
+
+    def set_figure(self, index: int, arrays) -> None:
+        """Replace the geometry of figure ``index``."""
+        self._check_index(index)
+        self._cells[index].set_arrays(arrays)
+
+    def _relayout(self) -> None:
+        self.layout = grid_layout(self._count, self.width / self.height)
+        for i, cell in enumerate(self._cells):
+            visible = i < self._count
+            with cell.group.hold_sync():
+                cell.group.visible = visible
+                if visible:
+                    cell.group.position = self.layout.positions[i]
+        self.reset_camera()
+
+    def reset_camera(self) -> None:
+        """Frame the whole grid."""
+        if self.layout is None:
+            return
+        self._place_camera(self.layout.camera_position, self.layout.target)
+
+    def focus(self, index: int) -> None:
+        """Move the camera close to figure ``index`` (paper Figure 8(e))."""
+        self._check_index(index)
+        x, y, z = self.layout.positions[index]
+        target = (x, y + FIGURE_MID_HEIGHT, z)
+        self._place_camera((x, y + FIGURE_MID_HEIGHT + 0.6, z + 5.2), target)
+
+    def _place_camera(self, position, target) -> None:
+        with self.camera.hold_sync():
+            self.camera.position = tuple(float(v) for v in position)
+            self.camera.quaternion = look_at_quaternion(position, target)
+        self.orbit.target = tuple(float(v) for v in target)
+        self.orbit.exec_three_obj_method("update")
+
+    # -- highlight --------------------------------------------------------------------
+
+    def set_states(self, states: Sequence[str]) -> None:
+        """Set the highlight of each shown figure: one of :data:`STATES` per figure."""
+        if len(states) != self._count:
+            raise ValueError(f"need {self._count} states, got {len(states)}")
+        for cell, state in zip(self._cells, states, strict=False):
+            if state not in STATES:
+                raise ValueError(f"state must be one of {STATES}, got {state!r}")
+            if state == cell.state:
+                continue
+            cell.mesh.material = self._materials[state]
+            if state == "normal":
+                cell.ring.visible = False
+            else:
+                with cell.ring.hold_sync():
+                    cell.ring.material = self._ring_materials[state]
+                    cell.ring.visible = True
+            cell.state = state
+
+    def states(self) -> list[str]:
+        """The highlight state of each shown figure."""
+        return [c.state for c in self._cells[: self._count]]
+
+    # -- picking ----------------------------------------------------------------------
+
+    def on_pick(self, callback: Callable[[int], None]) -> None:
+        """Call ``callback(index)`` when a figure is clicked in the browser."""
+        self._pick_callbacks.append(callback)
+
+    def pick(self, index: int) -> None:
+        """Act as if figure ``index`` were clicked: the same path a browser click takes."""
+        self._check_index(index)
+        self.picker.object = self._cells[index].mesh
+
+    def _on_picker_change(self, change) -> None:
+        if self._resetting or change["new"] is None:
+            return
+        index = self._by_model.get(change["new"].model_id)
+        # Clear the pick so that clicking the same figure again is a new change.
+        self._resetting = True
+        try:
+            self.picker.object = None
+        finally:
+            self._resetting = False
+        if index is None or index >= self._count:
+            return
+        for callback in self._pick_callbacks:
+            callback(index)
+
+    # -- rotation ---------------------------------------------------------------------
+
+    def link_frame(self, source) -> None:
+        """``jslink`` an integer widget (frame 1..FRAMES) to the spin of every figure."""
+        self._time_sources.append(source)
+        if self.action is not None:
+            self._time_links.append(jslink((source, "value"), (self.action, "time")))
+        source.observe(self._on_frame_change, names=["value"])
+
+    def _on_frame_change(self, change) -> None:
+        # The browser applies frames itself; the kernel only starts the render loop once.
+        if not self._playing and self.action is not None:
+            self.start_animation()
+
+    def start_animation(self) -> None:
+        """Start the browser-side loop that applies the animation time to the figures."""
+        if self.action is not None:
+            self.action.play()
+            self._playing = True
+
+    def _rebuild_animation(self) -> None:
+        for link in self._time_links:
+            link.unlink()
+        self._time_links = []
+        if self.action is not None:
+            self.action.stop()
+        times = np.arange(1, FRAMES + 2, dtype=np.float32)
+        values = spin_quaternions(times)
+        tracks = [
+            p3.QuaternionKeyframeTrack(name=f"cell{i}.quaternion", times=times, values=values)
+            for i in range(len(self._cells))
+        ]
+        clip = p3.AnimationClip(tracks=tracks, duration=float(FRAMES + 1))
+        self._mixer = p3.AnimationMixer(self.root)
+        time = float(self._time_sources[0].value) if self._time_sources else 1.0
+        self.action = p3.AnimationAction(
+            self._mixer, clip, self.root, timeScale=0.0, time=time, clampWhenFinished=True
+        )
+        for source in self._time_sources:
+            self._time_links.append(jslink((source, "value"), (self.action, "time")))
+        if self._playing:
+            self.start_animation()
+
+    def _check_index(self, index: int) -> None:
+        if not 0 <= index < self._count:
+            raise IndexError(f"figure index must be in [0, {self._count}), got {index}")
