@@ -197,9 +197,9 @@ class _Cell:
         self.label = p3.Sprite(
             material=p3.SpriteMaterial(
                 map=p3.TextTexture(string=str(index), color="#30343b", size=64),
-                depthTest=False,
+                transparent=True,
             ),
-            position=(0.0, -0.17, 0.0),
+            position=(0.0, -0.2, 0.0),
             scale=(0.32, 0.32, 1.0),
             name=f"label{index}",
         )
@@ -250,7 +250,7 @@ class PopulationView:
     trips.
     """
 
-    def __init__(self, width: int = 960, height: int = 540):
+    def __init__(self, width: int = 800, height: int = 450):
         self.width, self.height = int(width), int(height)
         self._materials = {
             state: p3.MeshPhongMaterial(

@@ -88,7 +88,7 @@ class Evolver(W.VBox):
 
     def __init__(self, population: int = 12, seed=None, *, run: Evolution | None = None,
                  settings: Settings | None = None, path=None, autosave: bool = True,
-                 overwrite: bool = False, width: int = 960, height: int = 540, **kwargs):
+                 overwrite: bool = False, width: int = 800, height: int = 450, **kwargs):
         if run is None:
             if settings is None:
                 settings = Settings(population=population)
