@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 import humevo
 from humevo.evolution import initial_population
@@ -141,3 +144,14 @@ def test_measure_does_not_change_its_input():
     measure(g)
     realism(g)
     np.testing.assert_array_equal(g, copy)
+
+
+@settings(max_examples=25, deadline=None)
+@given(arrays(np.float64, (3, 96), elements=st.floats(0.0, 1.0)))
+def test_every_genome_measures_finite_and_scores_in_unit_interval(genomes):
+    m = measure(genomes)
+    for key, value in m.items():
+        assert value.shape == (3,)
+        assert np.all(np.isfinite(value)) and np.all(value > 0), key
+    score = realism(genomes).score
+    assert np.all((score >= 0) & (score <= 1))

@@ -1,0 +1,58 @@
+"""Tests for humevo.plotting: drawings land on the axes, at one scale, with checked input."""
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+import humevo
+from humevo.plotting import (
+    draw_joints,
+    draw_mesh,
+    draw_metaballs,
+    population_figure,
+)
+
+
+@pytest.fixture(scope="module")
+def figure_mesh():
+    return humevo.mesh(humevo.default_genome())
+
+
+@pytest.mark.parametrize("view", ["front", "side"])
+def test_draw_mesh_fills_the_axes_with_the_body(figure_mesh, view):
+    ax = Figure().add_subplot()
+    coll = draw_mesh(ax, figure_mesh, view=view)
+    assert len(coll.get_paths()) > 100
+    lo, hi = ax.get_ylim()
+    assert lo < 0.0 and hi > figure_mesh.height
+
+
+def test_metaballs_and_joints_draw_one_patch_per_ball_and_a_line_per_bone():
+    model = humevo.default_model()
+    bodies = humevo.place(humevo.default_genome())
+    ax = Figure().add_subplot()
+    patches = draw_metaballs(ax, bodies)
+    draw_joints(ax, bodies, labels=True)
+    assert len(patches) == model.n_balls
+    assert len(ax.lines) == int((model.segment_parent >= 0).sum()) + 1
+    # A ball's outline is its visible size: the pelvis ball is 0.29 m wide.
+    assert patches[0].width == pytest.approx(0.29)
+
+
+def test_population_figure_has_one_axes_per_mesh_on_one_scale(figure_mesh):
+    fig = population_figure([figure_mesh] * 3, titles=["a", "b", "c"], columns=2)
+    assert isinstance(fig, Figure)
+    assert len(fig.axes) == 3
+    assert {ax.get_xlim() for ax in fig.axes} == {fig.axes[0].get_xlim()}
+    assert [ax.get_title() for ax in fig.axes] == ["a", "b", "c"]
+
+
+def test_bad_arguments_are_named(figure_mesh):
+    ax = Figure().add_subplot()
+    with pytest.raises(ValueError, match="view"):
+        draw_mesh(ax, figure_mesh, view="top")
+    with pytest.raises(ValueError, match="titles"):
+        population_figure([figure_mesh], titles=["a", "b"])
+    with pytest.raises(ValueError, match="meshes"):
+        population_figure([])
+    assert np.all(np.isfinite(figure_mesh.vertices))
