@@ -27,8 +27,9 @@ def test_default_body_measures_its_prototype_joints():
     hip, knee = rest[jn.index("l_hip")], rest[jn.index("l_knee")]
     assert m["thigh"][0] == pytest.approx(np.linalg.norm(hip - knee))
     assert m["stature"][0] == pytest.approx(1.75, abs=1e-6)
-    assert m["upper_arm"][0] == pytest.approx(0.325)
-    assert m["shoulder_width"][0] == pytest.approx(0.4)
+    shoulder, elbow = rest[jn.index("l_shoulder")], rest[jn.index("l_elbow")]
+    assert m["upper_arm"][0] == pytest.approx(np.linalg.norm(elbow - shoulder))
+    assert m["shoulder_width"][0] == pytest.approx(2 * shoulder[0])
     for name in REFERENCE_FRACTIONS:
         assert m[f"{name}_fraction"][0] == pytest.approx(m[name][0] / m["stature"][0])
 
