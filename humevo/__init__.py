@@ -15,6 +15,7 @@ from .genes import (
 )
 from .mesher import RESOLUTIONS, Mesh, mesh
 from .model import Model, default_model, load_designer_data, load_prototype_data
+from .realism import RealismReport, measure, realism
 
 __version__ = "0.1.0"
 
@@ -25,6 +26,7 @@ __all__ = [
     "LAYERS",
     "Mesh",
     "Model",
+    "RealismReport",
     "N_GENES",
     "RESOLUTIONS",
     "default_genome",
@@ -36,9 +38,11 @@ __all__ = [
     "load_designer_data",
     "load_genome",
     "load_prototype_data",
+    "measure",
     "mesh",
     "place",
     "random_genomes",
+    "realism",
     "save_genome",
     "scale_from_gene",
 ]
