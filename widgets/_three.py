@@ -11,6 +11,7 @@ origin is on the figure's vertical axis, so spinning the group turns the figure 
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -253,10 +254,8 @@ class PopulationView:
     def __init__(self, width: int = 800, height: int = 450):
         self.width, self.height = int(width), int(height)
         self._materials = {
-            state: p3.MeshPhongMaterial(
-                color=color, emissive=emissive, shininess=18, specular="#2a2a2a",
-                side="DoubleSide",
-            )
+            # Lambert (per-vertex) shading: a fraction of Phong's cost on software WebGL.
+            state: p3.MeshLambertMaterial(color=color, emissive=emissive)
             for state, (color, emissive) in _COLORS.items()
         }
         self._ring_geometry = p3.RingGeometry(innerRadius=0.5, outerRadius=0.64, thetaSegments=40)
@@ -273,9 +272,13 @@ class PopulationView:
             near=0.1, far=500.0,
             children=[p3.DirectionalLight(color="white", intensity=0.75, position=(3, 5, 1))],
         )
+        # Changing this empty object's name makes the renderer draw one frame.
+        self._ticker = p3.Object3D(name="tick0", visible=False)
+        self._ticks = 0
         self.scene = p3.Scene(
             children=[
                 self.root,
+                self._ticker,
                 self.camera,
                 p3.AmbientLight(color="#ffffff", intensity=0.32),
                 p3.HemisphereLight(skyColor="#ffffff", groundColor="#8a7f74", intensity=0.25),
@@ -290,7 +293,8 @@ class PopulationView:
             controls=[self.orbit, self.picker],
             width=self.width,
             height=self.height,
-            antialias=True,
+            # MSAA multiplies fill cost on software WebGL; 48 figures must stay usable.
+            antialias=False,
         )
         self._pick_callbacks: list[Callable[[int], None]] = []
         self._resetting = False
@@ -303,6 +307,14 @@ class PopulationView:
         self.layout: GridLayout | None = None
 
     # -- geometry ---------------------------------------------------------------------
+
+    @contextlib.contextmanager
+    def batch(self):
+        """Send many changes, then draw once (not once per message as they arrive)."""
+        with self.renderer.hold():
+            yield
+        self._ticks += 1
+        self._ticker.name = f"tick{self._ticks}"
 
     @property
     def count(self) -> int:

@@ -378,11 +378,12 @@ class Evolver(W.VBox):
                     changed.append(i)
                 self.progress.value = i + 1
             self.bytes_sent = sum(payload_bytes(a) for a in arrays if a is not None)
-            self.view.set_figures(arrays)
-            self._shown = genomes
+            with self.view.batch():
+                self.view.set_figures(arrays)
+                self._shown = genomes
+                self._refresh_marks()
         finally:
             self.progress.layout.visibility = "hidden"
-        self._refresh_marks()
         self._refresh_status()
 
     def _marks_for_new_population(self, selected=(), rejected=()) -> None:

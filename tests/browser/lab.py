@@ -255,6 +255,13 @@ def project(layout, point, width: int, height: int) -> tuple[float, float]:
     return ((ndc_x + 1) / 2 * width, (1 - ndc_y) / 2 * height)
 
 
+def grid_layout(n: int, width: float, height: float):
+    """The widget's grid layout for ``n`` figures in a ``width`` x ``height`` canvas."""
+    from humevo.widgets._three import grid_layout as layout
+
+    return layout(n, width / height)
+
+
 def figure_point(page_layout, index: int, height: float = 1.25) -> tuple[float, float, float]:
     """World point on figure ``index``'s chest (``height`` metres above its feet)."""
     x, y, z = page_layout.positions[index]
