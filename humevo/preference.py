@@ -1,17 +1,8 @@
-"""A learned model of a person's taste from their selections (paper section 4, future work).
-
-Every bred generation says "these figures over those": each selected figure is preferred to
-each figure left unmarked, and each unmarked figure to each rejected one (so a selected
-figure beats a rejected one twice over, "strongly not chosen"). `fit` turns those pairs into
-a Bradley-Terry model with a linear utility on the 96 genes, ``u(x) = w . (x - 0.5)``,
-fitted by L2-regularised Newton steps on the pairwise logistic loss; older generations count
-for less (``decay`` per generation), since taste and the population both move. `propose`
-picks a population from an oversampled set of bred candidates, trading predicted utility
-against diversity; `explain` names the genes the model thinks the person is steering.
-"""
+"""A learned model of a person's taste from their selections (paper section 4, future work)."""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -31,13 +22,10 @@ __all__ = [
 ]
 
 #: Regularisation strength of `fit` (the prior precision of every gene weight).
-REGULARIZATION = 0.5
+REGULARIZATION = 0.05
 #: Weight of a generation relative to the next one in `fit` (1 weighs all alike).
-DECAY = 0.85
+DECAY = 0.9
 
-#: Feature map: "linear" (centred genes) or "quadratic" (centred genes and their squares,
-#: an ideal-point model that can learn a preferred allele inside the range).
-FEATURES = "quadratic"
 _NEWTON_STEPS = 25
 _NEWTON_TOL = 1e-10
 
@@ -47,12 +35,25 @@ _NEWTON_TOL = 1e-10
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Preference:
-    """A fitted linear Bradley-Terry utility over genomes.
+    """A fitted Bradley-Terry preference model over genomes.
+
+    Every bred generation says "these figures over those": each selected figure is
+    preferred to each unmarked one, and each unmarked one to each rejected one (so a
+    selected figure beats a rejected one twice over). The utility is a separable
+    ideal-point model on the genes,
+
+    ``u(x) = sum_j linear[j] * (x_j - 0.5) + quadratic[j] * (x_j - 0.5) ** 2``,
+
+    and ``P(a preferred to b) = sigmoid(u(a) - u(b))``. The squares let the model learn
+    that a person wants a gene near some allele inside the range rather than just "more",
+    so it stops pushing once the population is there. Genes are scaled by how much they
+    visibly change the body before the L2 prior applies, so a gene nobody can see gets
+    little weight (see `fit`).
 
     Attributes
     ----------
-    weights : ndarray of shape (96,), read-only
-        Utility gained per unit of each allele; ``P(a preferred to b) = sigmoid(u(a) - u(b))``.
+    weights : ndarray of shape (192,), read-only
+        Fitted weights of the scaled features: 96 linear, then 96 quadratic.
     n_pairs : int
         Number of pairwise comparisons the model was fitted on.
     n_generations : int
@@ -66,6 +67,25 @@ class Preference:
     n_generations: int = 0
     regularization: float = REGULARIZATION
     decay: float = DECAY
+
+    @property
+    def linear(self) -> np.ndarray:
+        """Utility per unit allele away from 0.5, shape (96,)."""
+        return self.weights[:N_GENES] * _visual_scale()
+
+    @property
+    def quadratic(self) -> np.ndarray:
+        """Utility per squared unit allele away from 0.5, shape (96,); < 0 means an ideal."""
+        return self.weights[N_GENES:] * _visual_scale() ** 2
+
+    def preferred(self) -> np.ndarray:
+        """Allele of each gene the model likes best, others at 0.5, shape (96,) in [0, 1]."""
+        return _preferred(self.linear, self.quadratic)
+
+    def gain(self) -> np.ndarray:
+        """Utility gained by moving each gene alone from 0.5 to `preferred`, shape (96,)."""
+        x = self.preferred() - DEFAULT_ALLELE
+        return self.linear * x + self.quadratic * x * x
 
     def utility(self, genomes) -> np.ndarray:
         """Predicted utility of genomes (higher is preferred).
@@ -101,21 +121,59 @@ class Preference:
         return self.n_pairs > 0
 
 
+def _preferred(a, b) -> np.ndarray:
+    """Maximiser over [-0.5, 0.5] of ``a t + b t^2`` per gene, plus 0.5."""
+    ends = np.array([-DEFAULT_ALLELE, 1.0 - DEFAULT_ALLELE])
+    cands = np.stack([np.full_like(a, ends[0]), np.full_like(a, ends[1])])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = np.where(b < 0, -a / (2.0 * b), 0.0)
+    cands = np.concatenate([cands, np.clip(vertex, *ends)[None], np.zeros_like(a)[None]])
+    value = a * cands + b * cands * cands
+    best = cands[np.argmax(value, axis=0), np.arange(a.size)]
+    return best + DEFAULT_ALLELE
+
+
 def empty() -> Preference:
     """The model before any selection: every weight 0, every figure equally liked."""
     return Preference(weights=_readonly(np.zeros(_n_features())))
 
 
 def _n_features() -> int:
-    return N_GENES * (2 if FEATURES == "quadratic" else 1)
+    return 2 * N_GENES
+
+
+@functools.cache
+def _visual_scale() -> np.ndarray:
+    """How much each gene changes the placed body, shape (96,), mean 1.
+
+    The root-mean-square move of joints and metaball sizes when one gene of the default
+    genome moves by 0.1: a person can only prefer what they can see, so a gene that
+    barely changes the figure should carry little weight a priori.
+    """
+    from humevo.body import place
+
+    base = np.full((N_GENES + 1, N_GENES), DEFAULT_ALLELE)
+    base[np.arange(1, N_GENES + 1), np.arange(N_GENES)] += 0.1
+    bodies = place(base)
+    n = base.shape[0]
+    look = np.concatenate(
+        [bodies.joints.reshape(n, -1), bodies.half_extent.reshape(n, -1)], axis=1
+    )
+    move = np.sqrt(np.mean((look[1:] - look[0]) ** 2, axis=1))
+    scale = move / move.mean()
+    scale.flags.writeable = False
+    return scale
 
 
 def _features(genomes: np.ndarray) -> np.ndarray:
-    """Feature map, shape (N, F): centred genes, then (quadratic) their squares."""
-    x = genomes - DEFAULT_ALLELE
-    if FEATURES == "quadratic":
-        return np.concatenate([x, x * x], axis=-1)
-    return x
+    """Feature map, shape (N, 192): visually scaled centred genes, then their squares.
+
+    The squares make the utility an ideal-point model: it can learn that a person wants a
+    gene near some allele inside the range, not just "more" or "less", so it stops pushing
+    once the population gets there.
+    """
+    x = (genomes - DEFAULT_ALLELE) * _visual_scale()
+    return np.concatenate([x, x * x], axis=-1)
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -321,8 +379,11 @@ def propose(candidates, model: Preference, *, population: int, guidance: float,
 def _propose(cand, weights, population, guidance, rng, keep=0) -> np.ndarray:
     c = cand.shape[0]
     u = _features(cand) @ weights
-    span = np.ptp(u)
-    utility = (u - u.min()) / span if span > 0 else np.zeros(c)
+    # Ranks, not raw utilities: one extreme prediction must not squash the rest to 0.
+    ranks = np.argsort(np.argsort(u, kind="stable"), kind="stable")
+    utility = ranks / (c - 1) if c > 1 and np.ptp(u) > 0 else np.zeros(c)
+    # Diversity is measured on what the person sees: genes scaled by their visual effect.
+    cand = cand * _visual_scale()
     # Random order breaks ties fairly; argmax then takes the first of equal scores.
     order = rng.permutation(c)
     cand, utility = cand[order], utility[order]
@@ -364,11 +425,14 @@ class Steer:
     index : int
         Its position in the genome.
     direction : int
-        +1 when the person favours higher alleles, -1 lower.
-    weight : float
-        The model's weight (utility per unit allele).
+        +1 when the person favours alleles above the default 0.5, -1 below.
+    preferred : float
+        The allele the model likes best, in [0, 1].
+    gain : float
+        Utility gained by moving this gene alone from 0.5 to ``preferred`` (in logits:
+        a gain of 1 makes such a figure preferred about 73% of the time).
     share : float
-        ``|weight|`` as a fraction of the sum over all genes.
+        ``gain`` as a fraction of the total over all genes.
     phrase : str
         Plain words, e.g. ``"taller"`` or ``"wider hips"``.
     """
@@ -376,7 +440,8 @@ class Steer:
     gene: str
     index: int
     direction: int
-    weight: float
+    preferred: float
+    gain: float
     share: float
     phrase: str
 
@@ -471,17 +536,23 @@ def explain(model: Preference, top: int = 5) -> Explanation:
         raise TypeError(f"model must be a Preference, got {type(model).__name__}")
     if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or top < 1:
         raise ValueError(f"top must be an integer >= 1, got {top!r}")
-    w = model.weights
-    total = float(np.abs(w).sum())
-    if not model.trained or total == 0.0:
+    gain = model.gain()
+    preferred = model.preferred()
+    total = float(gain.sum())
+    if not model.trained or total <= 0.0:
         return Explanation((), "no preference learned yet (select some figures)")
-    order = np.argsort(-np.abs(w), kind="stable")[: int(top)]
+    order = np.argsort(-gain, kind="stable")[: int(top)]
     steers = tuple(
         Steer(
-            gene=GENE_NAMES[i], index=int(i), direction=1 if w[i] > 0 else -1,
-            weight=float(w[i]), share=float(abs(w[i]) / total),
-            phrase=phrase(GENE_NAMES[i], 1 if w[i] > 0 else -1),
+            gene=GENE_NAMES[i], index=int(i), direction=_direction(preferred[i]),
+            preferred=float(preferred[i]), gain=float(gain[i]),
+            share=float(gain[i] / total), phrase=phrase(GENE_NAMES[i], _direction(preferred[i])),
         )
         for i in order
+        if gain[i] > 0
     )
     return Explanation(steers, ", ".join(s.phrase for s in steers))
+
+
+def _direction(allele: float) -> int:
+    return 1 if allele > DEFAULT_ALLELE else -1
