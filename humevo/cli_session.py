@@ -89,8 +89,14 @@ def _overrides(args) -> dict:
         "mutation_rate": _float(getattr(args, "mutation_rate", None), "--mutation-rate"),
         "crossover_points": _int(getattr(args, "crossover_points", None), "--crossover-points"),
         "elitism": getattr(args, "elitism", None),
+        "guidance": _float(getattr(args, "guided", None), "--guided"),
+        "oversample": _int(getattr(args, "oversample", None), "--oversample", lo=1),
     }
     return {key: value for key, value in out.items() if value is not None}
+
+
+# Settings whose command-line option is not simply the field name with dashes.
+_OPTION_NAMES = {"guidance": "--guided"}
 
 
 def _load(path):
@@ -112,7 +118,8 @@ def _settings(overrides: dict, base=None):
         message = str(exc)
         for name in overrides:  # speak in option names: "--mutation-rate must be ..."
             if message.startswith(name):
-                message = "--" + name.replace("_", "-") + message[len(name):]
+                option = _OPTION_NAMES.get(name, "--" + name.replace("_", "-"))
+                message = option + message[len(name):]
         raise CLIError(message) from None
 
 
@@ -171,6 +178,8 @@ def cmd_next(args) -> int:
         f"{args.session}: generation {run.generation}, {rec.genomes.shape[0]} figures bred "
         f"from generation {rec.parent_generation} (selected {_join(rec.selected)})"
     )
+    if rec.settings.guidance > 0:
+        print(f"guided {rec.settings.guidance:g}: you seem to want {run.explain()}")
     return 0
 
 
@@ -206,7 +215,17 @@ def show_dict(run) -> dict:
         "branches": run.children_of(run.generation),
         "settings": run.settings.to_dict(),
         "population": rec.genomes.tolist(),
+        "preference": [
+            {"gene": st.gene, "direction": st.direction, "preferred": st.preferred,
+             "gain": st.gain, "phrase": st.phrase}
+            for st in (run.explain().steers if _guided(run) else ())
+        ],
     }
+
+
+def _guided(run) -> bool:
+    """Whether guidance is on now or steered any generation so far."""
+    return run.settings.guidance > 0 or any(r.settings.guidance > 0 for r in run.history)
 
 
 def cmd_show(args) -> int:
@@ -236,6 +255,8 @@ def cmd_show(args) -> int:
         "layer weights: "
         + ", ".join(f"{k}={v:g}" for k, v in run.settings.layer_weights)
     )
+    if _guided(run):
+        lines.append(f"learned preference: {run.explain()}")
     lines.append("figure  parents  mutated genes")
     for i, (parents, row) in enumerate(zip(rec.parents, rec.mutated, strict=True)):
         lines.append(f"{i:>6}  {_join(parents):>7}  {int(row.sum()):>13}")
@@ -434,6 +455,11 @@ def _add_settings(p, *, initial: bool) -> None:
     p.add_argument("--crossover-points", metavar="K", help="parent switches (0-95)")
     p.add_argument("--elitism", action=argparse.BooleanOptionalAction, default=None,
                    help="carry selected figures over unchanged")
+    p.add_argument("--guided", metavar="B",
+                   help="let the learned preference model steer breeding, in [0, 1] "
+                   "(0: plain GA; 1: show the figures it predicts you like best)")
+    p.add_argument("--oversample", metavar="X",
+                   help="with --guided, candidates bred per figure shown (default 4)")
 
 
 def register(subparsers) -> None:

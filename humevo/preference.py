@@ -26,7 +26,7 @@ REGULARIZATION = 0.05
 #: Weight of a generation relative to the next one in `fit` (1 weighs all alike).
 DECAY = 0.9
 
-_NEWTON_STEPS = 25
+_NEWTON_STEPS = 50
 _NEWTON_TOL = 1e-10
 
 
@@ -144,7 +144,7 @@ def _n_features() -> int:
 
 @functools.cache
 def _visual_scale() -> np.ndarray:
-    """How much each gene changes the placed body, shape (96,), mean 1.
+    """How much each gene changes the placed body, shape (96,), about 1 on average.
 
     The root-mean-square move of joints and metaball sizes when one gene of the default
     genome moves by 0.1: a person can only prefer what they can see, so a gene that
@@ -160,7 +160,8 @@ def _visual_scale() -> np.ndarray:
         [bodies.joints.reshape(n, -1), bodies.half_extent.reshape(n, -1)], axis=1
     )
     move = np.sqrt(np.mean((look[1:] - look[0]) ** 2, axis=1))
-    scale = move / move.mean()
+    # A floor: a gene invisible at the default body may show elsewhere.
+    scale = np.maximum(move / move.mean(), 0.1)
     scale.flags.writeable = False
     return scale
 
@@ -308,13 +309,26 @@ def _fit(blocks: Sequence[np.ndarray], regularization, decay, w0=None) -> Prefer
     w = np.zeros(f) if w0 is None else np.array(w0, dtype=np.float64)
     if len(diffs):
         eye = regularization * np.eye(f)
+
+        def loss(w):
+            return float(c @ np.logaddexp(0.0, -(diffs @ w)) + 0.5 * regularization * w @ w)
+
+        current = loss(w)
         for _ in range(_NEWTON_STEPS):
             p = _sigmoid(diffs @ w)  # P(winner beats loser)
             grad = diffs.T @ (c * (p - 1.0)) + regularization * w
             hess = (diffs.T * (c * p * (1.0 - p))) @ diffs + eye
             step = np.linalg.solve(hess, grad)
-            w -= step
-            if float(step @ step) < _NEWTON_TOL:
+            # Backtracking keeps near-separable data (a very consistent person) convergent.
+            t = 1.0
+            while t > 1e-4:
+                trial = loss(w - t * step)
+                if trial <= current:
+                    break
+                t *= 0.5
+            w = w - t * step
+            current = trial
+            if t * t * float(step @ step) < _NEWTON_TOL:
                 break
     else:
         w[:] = 0.0
