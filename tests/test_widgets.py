@@ -250,3 +250,18 @@ def test_adapter_with_synthetic_mesh():
         _three.figure_arrays(np.zeros((3, 2)), [[0, 1, 2]], np.zeros((3, 2)))
     q = _three.look_at_quaternion((0, 0, 5), (0, 0, 0))
     np.testing.assert_allclose(q, (0, 0, 0, 1), atol=1e-12)
+
+
+def test_guidance_slider_steers_breeding_and_explains_taste():
+    evo = Evolver(population=8, seed=3)
+    assert evo.taste.value == ""  # plain GA: nothing learned is shown
+    evo.guidance.value = 0.8
+    assert evo.run.settings.guidance == 0.8
+    tall = humevo.genes.GENE_INDEX["height"]
+    for _ in range(3):
+        pop = evo.population
+        evo.selected = [int(i) for i in np.argsort(pop[:, tall])[-2:]]
+        evo.next_button.click()
+    assert evo.last_error is None
+    assert "You seem to want" in evo.taste.value
+    assert evo.run.explain(top=4).steers

@@ -107,6 +107,7 @@ class Evolver(W.VBox):
         self.output = W.Output(layout=W.Layout(max_height="160px", overflow="auto"))
         self.error_box = W.HTML(layout=W.Layout(display="none"))
         self.status = W.HTML()
+        self.taste = W.HTML(layout=W.Layout(margin="0 0 0 12px"))
         self.progress = W.IntProgress(value=0, min=0, max=1, description="Meshing",
                                       layout=W.Layout(visibility="hidden", width="320px"))
 
@@ -125,7 +126,7 @@ class Evolver(W.VBox):
             self.view.renderer,
             W.HBox([self.play, self.frame, self.reset_view_button]),
             W.HBox([self.mode_buttons, self.selection_label, self.clear_button]),
-            W.HBox([self.next_button, self.back_button, self.new_button]),
+            W.HBox([self.next_button, self.back_button, self.new_button, self.taste]),
             self.error_box,
             self.editor,
             W.Accordion(children=[self.settings_box, self.saving_box],
@@ -189,6 +190,11 @@ class Evolver(W.VBox):
         self.deviation = W.FloatSlider(
             value=s.deviation, min=0.0, max=1.0, step=0.01, description="Initial deviation",
             style=style, layout=wide, continuous_update=False)
+        self.guidance = W.FloatSlider(
+            value=s.guidance, min=0.0, max=1.0, step=0.05, description="Learn my taste",
+            style=style, layout=wide, continuous_update=False,
+            tooltip="0: plain GA; toward 1, offspring follow the preference learned from "
+                    "your selections more and explore less")
         weights = dict(s.layer_weights)
         self.layer_weights = {
             layer: W.FloatSlider(value=weights[layer], min=0.0, max=3.0, step=0.05,
@@ -203,6 +209,7 @@ class Evolver(W.VBox):
             "crossover_points": self.crossover_points,
             "elitism": self.elitism,
             "deviation": self.deviation,
+            "guidance": self.guidance,
         }
         for name, widget in self._setting_widgets.items():
             widget.observe(functools.partial(self._on_setting_change, name), names=["value"])
@@ -416,6 +423,17 @@ class Evolver(W.VBox):
         self.status.value = (f"<b>Generation {self.run.generation}</b>{origin} &middot; "
                              f"{len(record.genomes)} figures")
         self.back_button.disabled = record.parent_generation is None
+        self._refresh_taste()
+
+    def _refresh_taste(self) -> None:
+        """Show which genes the preference model thinks the person is steering."""
+        if self.run.settings.guidance <= 0:
+            self.taste.value = ""
+            return
+        text = str(self.run.explain(top=4))
+        self.taste.value = (f"<span class='humevo-taste' title='learned from your selections'>"
+                            f"You seem to want: <i>{html.escape(text) or 'not sure yet'}</i>"
+                            f"</span>")
 
     # ------------------------------------------------------------------ traits
 
@@ -486,6 +504,8 @@ class Evolver(W.VBox):
     def _on_setting_change(self, name, change) -> None:
         if not self._quiet:
             self.run.update_settings(**{name: change["new"]})
+            if name == "guidance":
+                self._refresh_taste()
 
     @_reported
     def _on_layer_weight_change(self, change) -> None:
