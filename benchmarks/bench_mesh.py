@@ -45,7 +45,8 @@ def main():
     ours_total = median_ms(lambda: mesh_bodies(bodies, "preview"), 30)
     naive_total = median_ms(naive, 3)
     result = {
-        "machine": f"{platform.machine()} {os.cpu_count()} cpus, python {platform.python_version()}",
+        "machine": f"{platform.machine()}, {os.cpu_count()} cpus, "
+                   f"python {platform.python_version()}",
         "preview_voxel_m": humevo.RESOLUTIONS["preview"],
         "export_voxel_m": humevo.RESOLUTIONS["export"],
         "one_preview_ms": median_ms(lambda: humevo.mesh(default), 30),
