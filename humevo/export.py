@@ -3,36 +3,16 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_bytes_atomic
 from .genes import GENE_NAMES, as_genomes, genome_from_mapping
 from .mesher import Mesh
 
 #: File suffixes :func:`export_mesh` writes, and trimesh's name for each.
 MESH_FORMATS = {".glb": "glb", ".obj": "obj", ".stl": "stl", ".ply": "ply"}
-
-
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file, fsync and rename.
-
-    A crash midway leaves any previous file at ``path`` untouched.
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def mesh_format(path) -> str:
@@ -61,7 +41,7 @@ def export_mesh(mesh: Mesh, path) -> Path:
     if not isinstance(mesh, Mesh):
         raise TypeError(f"mesh must be a humevo Mesh, got {type(mesh).__name__}")
     file_type = mesh_format(path)
-    atomic_write_bytes(path, mesh_bytes(mesh, file_type))
+    write_bytes_atomic(path, mesh_bytes(mesh, file_type))
     return Path(path)
 
 
@@ -96,7 +76,7 @@ def genome_from_json(text: str) -> np.ndarray:
 
 def save_genome(genome, path) -> Path:
     """Write one genome as JSON (atomically)."""
-    atomic_write_bytes(path, genome_to_json(genome).encode())
+    write_bytes_atomic(path, genome_to_json(genome).encode())
     return Path(path)
 
 

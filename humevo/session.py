@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import json
-import os
-import stat
-import tempfile
 from pathlib import Path
+
+from .atomic import write_bytes_atomic
 
 #: Value of the ``"format"`` key that marks a humevo session file.
 FORMAT = "humevo-session"
@@ -90,46 +89,9 @@ def write_json_atomic(path, data) -> None:
     data : object
         Anything `json.dumps` accepts (NaN and infinity are refused).
     """
-    path = Path(path)
     # Serialise before touching the disk: an unserialisable value must not leave debris.
     text = json.dumps(data, allow_nan=False, separators=(",", ":"))
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        # mkstemp makes the file 0600; keep the permissions a reader already relied on.
-        try:
-            mode = stat.S_IMODE(path.stat().st_mode)
-        except FileNotFoundError:
-            mode = 0o644
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    _fsync_directory(directory)
-
-
-def _fsync_directory(directory: Path) -> None:
-    # The rename is durable only once the directory entry is on disk (POSIX); Windows
-    # cannot open directories, and there the rename is as durable as it gets.
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    write_bytes_atomic(path, (text + "\n").encode("utf-8"))
 
 
 def write_session(path, data: dict) -> None:

@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-from humevo import session
+from humevo import atomic, session
 from humevo.evolution import Evolution, Settings
 
 
@@ -99,7 +99,7 @@ def test_interrupted_save_leaves_previous_file(tmp_path, monkeypatch, where):
 
         monkeypatch.setattr(session.json, "dumps", half)
     else:
-        monkeypatch.setattr(session.os, where, boom)
+        monkeypatch.setattr(atomic.os, where, boom)
     with pytest.raises(OSError, match="disk on fire"):
         run.tell([1])
     monkeypatch.undo()
