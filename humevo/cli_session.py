@@ -459,7 +459,7 @@ def _add_settings(p, *, initial: bool) -> None:
                    help="let the learned preference model steer breeding, in [0, 1] "
                    "(0: plain GA; 1: show the figures it predicts you like best)")
     p.add_argument("--oversample", metavar="X",
-                   help="with --guided, candidates bred per figure shown (default 4)")
+                   help="with --guided, candidates bred per figure shown (default 8)")
 
 
 def register(subparsers) -> None:

@@ -188,7 +188,7 @@ class Settings:
     crossover_points: int = 2
     elitism: bool = False
     guidance: float = 0.0
-    oversample: int = 4
+    oversample: int = 8
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: normalise once, here

@@ -24,7 +24,7 @@ __all__ = [
 #: Regularisation strength of `fit` (the prior precision of every gene weight).
 REGULARIZATION = 0.05
 #: Weight of a generation relative to the next one in `fit` (1 weighs all alike).
-DECAY = 0.9
+DECAY = 0.95
 
 _NEWTON_STEPS = 50
 _NEWTON_TOL = 1e-10
@@ -39,21 +39,24 @@ class Preference:
 
     Every bred generation says "these figures over those": each selected figure is
     preferred to each unmarked one, and each unmarked one to each rejected one (so a
-    selected figure beats a rejected one twice over). The utility is a separable
-    ideal-point model on the genes,
+    selected figure beats a rejected one twice over). The utility is an ideal-point
+    model in the *visual coordinates* ``z = (x - 0.5) @ B`` of the genes (see
+    `_visual_basis`: the principal directions of how the genes move the placed body,
+    scaled by how far they move it),
 
-    ``u(x) = sum_j linear[j] * (x_j - 0.5) + quadratic[j] * (x_j - 0.5) ** 2``,
+    ``u(x) = sum_k weights[k] * z_k + weights[96 + k] * z_k ** 2``,
 
     and ``P(a preferred to b) = sigmoid(u(a) - u(b))``. The squares let the model learn
-    that a person wants a gene near some allele inside the range rather than just "more",
-    so it stops pushing once the population is there. Genes are scaled by how much they
-    visibly change the body before the L2 prior applies, so a gene nobody can see gets
-    little weight (see `fit`).
+    that a person wants the body near some shape rather than just "more", so it stops
+    pushing once the population is there. Visual coordinates rather than raw genes
+    because genes act together on what a person sees (height and leg length both move
+    the knees), and because the L2 prior then favours what is visible: a direction
+    nobody can see gets little weight.
 
     Attributes
     ----------
     weights : ndarray of shape (192,), read-only
-        Fitted weights of the scaled features: 96 linear, then 96 quadratic.
+        Fitted weights of the visual features: 96 linear, then 96 quadratic.
     n_pairs : int
         Number of pairwise comparisons the model was fitted on.
     n_generations : int
@@ -70,13 +73,17 @@ class Preference:
 
     @property
     def linear(self) -> np.ndarray:
-        """Utility per unit allele away from 0.5, shape (96,)."""
-        return self.weights[:N_GENES] * _visual_scale()
+        """Utility per unit allele of one gene moved alone from 0.5, shape (96,)."""
+        return _visual_basis() @ self.weights[:N_GENES]
 
     @property
     def quadratic(self) -> np.ndarray:
-        """Utility per squared unit allele away from 0.5, shape (96,); < 0 means an ideal."""
-        return self.weights[N_GENES:] * _visual_scale() ** 2
+        """Utility per squared unit allele of one gene moved alone from 0.5, shape (96,).
+
+        With `linear`, moving gene ``j`` alone by ``t`` changes the utility by exactly
+        ``linear[j] * t + quadratic[j] * t ** 2``; < 0 means an ideal allele.
+        """
+        return _visual_basis() ** 2 @ self.weights[N_GENES:]
 
     def preferred(self) -> np.ndarray:
         """Allele of each gene the model likes best, others at 0.5, shape (96,) in [0, 1]."""
@@ -143,12 +150,16 @@ def _n_features() -> int:
 
 
 @functools.cache
-def _visual_scale() -> np.ndarray:
-    """How much each gene changes the placed body, shape (96,), about 1 on average.
+def _visual_basis() -> np.ndarray:
+    """Visual coordinates of the genes, shape (96, 96): ``z = (x - 0.5) @ B``.
 
-    The root-mean-square move of joints and metaball sizes when one gene of the default
-    genome moves by 0.1: a person can only prefer what they can see, so a gene that
-    barely changes the figure should carry little weight a priori.
+    ``J`` holds the move of the joints and metaball sizes of the default body when one
+    gene moves by 0.1 (one column per gene), so ``|J t|`` is how much a change ``t`` of
+    the genes shows. With ``J^T J / F = V diag(s) V^T``, ``B = V diag(sqrt(s))``
+    normalised so a gene moves the body by 1 on average (root mean square): then
+    ``|z|`` measures a visible change, and genes that act together on the body (height
+    and limb lengths) share coordinates. A floor of 0.1 keeps directions invisible at the
+    default body, which may show elsewhere, in the model.
     """
     from humevo.body import place
 
@@ -159,22 +170,29 @@ def _visual_scale() -> np.ndarray:
     look = np.concatenate(
         [bodies.joints.reshape(n, -1), bodies.half_extent.reshape(n, -1)], axis=1
     )
-    move = np.sqrt(np.mean((look[1:] - look[0]) ** 2, axis=1))
-    # A floor: a gene invisible at the default body may show elsewhere.
-    scale = np.maximum(move / move.mean(), 0.1)
-    scale.flags.writeable = False
-    return scale
+    jac = (look[1:] - look[0]).T  # (F, 96), metres per 0.1 of allele
+    metric = jac.T @ jac / jac.shape[0]
+    s, v = np.linalg.eigh(metric)
+    scale = np.sqrt(np.maximum(s, 0.0) / np.mean(np.diag(metric)))
+    basis = v * np.maximum(scale, 0.1)
+    basis.flags.writeable = False
+    return basis
+
+
+def _visual(genomes: np.ndarray) -> np.ndarray:
+    """Visual coordinates of genomes, shape (N, 96) (see `_visual_basis`)."""
+    return (genomes - DEFAULT_ALLELE) @ _visual_basis()
 
 
 def _features(genomes: np.ndarray) -> np.ndarray:
-    """Feature map, shape (N, 192): visually scaled centred genes, then their squares.
+    """Feature map, shape (N, 192): visual coordinates, then their squares.
 
-    The squares make the utility an ideal-point model: it can learn that a person wants a
-    gene near some allele inside the range, not just "more" or "less", so it stops pushing
+    The squares make the utility an ideal-point model: it can learn that a person wants
+    the body near some shape, not just "more" or "less" of something, so it stops pushing
     once the population gets there.
     """
-    x = (genomes - DEFAULT_ALLELE) * _visual_scale()
-    return np.concatenate([x, x * x], axis=-1)
+    z = _visual(genomes)
+    return np.concatenate([z, z * z], axis=-1)
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -347,9 +365,10 @@ def propose(candidates, model: Preference, *, population: int, guidance: float,
 
     Greedy: each pick maximises ``guidance * utility + (1 - guidance) * novelty``, where
     ``utility`` is the model's prediction rescaled to [0, 1] over the candidates and
-    ``novelty`` is the gene-space distance to the nearest figure already picked, rescaled
-    to [0, 1] (farthest-point sampling). Guidance 1 takes the best predicted figures;
-    guidance 0 spreads the picks as widely as possible. Ties break at random.
+    ``novelty`` is the distance in visual coordinates (see `Preference`) to the nearest
+    figure already picked, rescaled to [0, 1] (farthest-point sampling). Guidance 1
+    takes the best predicted figures; guidance 0 spreads the picks as widely as
+    possible. Ties break at random.
 
     Parameters
     ----------
@@ -396,8 +415,8 @@ def _propose(cand, weights, population, guidance, rng, keep=0) -> np.ndarray:
     # Ranks, not raw utilities: one extreme prediction must not squash the rest to 0.
     ranks = np.argsort(np.argsort(u, kind="stable"), kind="stable")
     utility = ranks / (c - 1) if c > 1 and np.ptp(u) > 0 else np.zeros(c)
-    # Diversity is measured on what the person sees: genes scaled by their visual effect.
-    cand = cand * _visual_scale()
+    # Diversity is measured on what the person sees: distance in visual coordinates.
+    cand = _visual(cand)
     # Random order breaks ties fairly; argmax then takes the first of equal scores.
     order = rng.permutation(c)
     cand, utility = cand[order], utility[order]
