@@ -8,18 +8,20 @@ import tempfile
 from pathlib import Path
 
 
-def write_bytes_atomic(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file, fsync and rename.
+def replace_atomically(path, write) -> Path:
+    """Call ``write(tmp)`` to write a temporary file, fsync it and rename it to ``path``.
 
     The temporary file sits in the destination's directory (``os.replace`` is atomic
-    only within one file system). If anything fails it is removed and ``path`` is left
-    as it was. An existing file's permissions are kept.
+    only within one file system) and keeps ``path``'s suffix, so writers that choose a
+    format by suffix work. If anything fails it is removed and ``path`` is left as it
+    was. An existing file's permissions are kept.
 
     Parameters
     ----------
     path : str or os.PathLike
         Destination file; its directory must exist.
-    data : bytes
+    write : callable
+        ``write(tmp)`` writes the whole file at the path ``tmp`` (a str).
 
     Returns
     -------
@@ -27,11 +29,12 @@ def write_bytes_atomic(path, data: bytes) -> Path:
     """
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix or ".tmp",
+                               dir=directory)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
+        write(tmp)
+        with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         # mkstemp makes the file 0600; keep the permissions a reader already relied on.
         try:
@@ -48,6 +51,11 @@ def write_bytes_atomic(path, data: bytes) -> Path:
         raise
     _fsync_directory(directory)
     return path
+
+
+def write_bytes_atomic(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (see :func:`replace_atomically`)."""
+    return replace_atomically(path, lambda tmp: Path(tmp).write_bytes(data))
 
 
 def _fsync_directory(directory: Path) -> None:

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 __all__ = ["CLIError", "register"]
@@ -124,22 +122,13 @@ def _settings(overrides: dict, base=None):
 
 
 def _replace_atomically(out: Path, write) -> None:
-    """Call ``write(tmp_path)`` on a temporary file beside ``out``, then rename it to ``out``."""
+    """Write ``out`` atomically through ``write(tmp)``; a missing directory is a CLIError."""
+    from humevo.atomic import replace_atomically
+
     directory = out.parent if str(out.parent) else Path(".")
     if not directory.is_dir():
         raise CLIError(f"directory {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=out.suffix, dir=directory)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    replace_atomically(out, write)
 
 
 # --------------------------------------------------------------------------- commands
