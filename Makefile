@@ -30,7 +30,7 @@ lab: $(VENV)/.notebook
 	$(BIN)/jupyter lab notebooks/01-evolve.ipynb $(if $(filter 0,$(shell id -u)),--allow-root,)
 
 lint: $(VENV)/.test
-	$(BIN)/ruff check humevo widgets tests benchmarks
+	$(BIN)/ruff check humevo widgets tests benchmarks docs
 
 # The Khronos glTF validator checks exported GLB files (tests/test_gltf_validator.py).
 $(VENV)/node_modules/gltf-validator: $(BIN)/python
