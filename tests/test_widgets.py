@@ -265,3 +265,19 @@ def test_guidance_slider_steers_breeding_and_explains_taste():
     assert evo.last_error is None
     assert "You seem to want" in evo.taste.value
     assert evo.run.explain(top=4).steers
+
+
+def test_a_pick_right_after_the_camera_moved_is_a_drag_not_a_click(monkeypatch):
+    evo = Evolver(population=6, seed=2)
+    now = [1000.0]
+    monkeypatch.setattr(_three.time, "monotonic", lambda: now[0])
+    x, y, z = evo.view.camera.position
+    evo.view.camera.position = (x + 0.5, y, z)  # as the browser reports an orbit drag
+    evo.view.pick(3)
+    assert evo.selected == []
+    now[0] += _three.DRAG_WINDOW_S + 0.1
+    evo.view.pick(3)
+    assert evo.selected == [3]
+    evo.view.reset_camera()  # moving the camera from Python is not a drag
+    evo.view.pick(2)
+    assert evo.selected == [3, 2]

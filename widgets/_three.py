@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -29,6 +30,8 @@ CELL_WIDTH = 2.1
 CELL_HEIGHT = 2.3
 FIGURE_MID_HEIGHT = 0.95
 FOV = 30.0
+#: A pick this soon (seconds) after the camera moved in the browser ends a drag: ignored.
+DRAG_WINDOW_S = 0.4
 ELEVATION_DEG = 8.0
 BACKGROUND = "#eef0f3"
 
@@ -287,6 +290,11 @@ class PopulationView:
         )
         self.orbit = p3.OrbitControls(controlling=self.camera, screenSpacePanning=True)
         self.picker = p3.Picker(controlling=self.root, event="click")
+        # The browser fires "click" after an orbit drag too; the camera moving in the
+        # browser just before a pick tells a drag from a click (a click leaves it still).
+        self._camera_moved_at = -math.inf
+        self._camera_from_python = False
+        self.camera.observe(self._on_camera_change, names=["position", "quaternion"])
         self.renderer = p3.Renderer(
             scene=self.scene,
             camera=self.camera,
@@ -382,9 +390,13 @@ class PopulationView:
         self._place_camera((x, y + FIGURE_MID_HEIGHT + 0.6, z + 5.2), target)
 
     def _place_camera(self, position, target) -> None:
-        with self.camera.hold_sync():
-            self.camera.position = tuple(float(v) for v in position)
-            self.camera.quaternion = look_at_quaternion(position, target)
+        self._camera_from_python = True
+        try:
+            with self.camera.hold_sync():
+                self.camera.position = tuple(float(v) for v in position)
+                self.camera.quaternion = look_at_quaternion(position, target)
+        finally:
+            self._camera_from_python = False
         self.orbit.target = tuple(float(v) for v in target)
         self.orbit.exec_three_obj_method("update")
 
@@ -423,9 +435,16 @@ class PopulationView:
         self._check_index(index)
         self.picker.object = self._cells[index].mesh
 
+    def _on_camera_change(self, change) -> None:
+        # A click with no drag can still resend the camera with rounding differences.
+        moved = np.max(np.abs(np.subtract(change["new"], change["old"]))) > 1e-4
+        if moved and not self._camera_from_python:
+            self._camera_moved_at = time.monotonic()
+
     def _on_picker_change(self, change) -> None:
         if self._resetting or change["new"] is None:
             return
+        dragged = time.monotonic() - self._camera_moved_at < DRAG_WINDOW_S
         index = self._by_model.get(change["new"].model_id)
         # Clear the pick so that clicking the same figure again is a new change.
         self._resetting = True
@@ -433,7 +452,7 @@ class PopulationView:
             self.picker.object = None
         finally:
             self._resetting = False
-        if index is None or index >= self._count:
+        if dragged or index is None or index >= self._count:
             return
         for callback in self._pick_callbacks:
             callback(index)

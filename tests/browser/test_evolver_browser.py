@@ -148,3 +148,32 @@ def test_next_generation_draws_new_population(session):
     assert changed(after)
     assert L.figure_fraction(after) > 0.04
     assert L.kernel_exec(page, "print(evo.last_error, evo.selected)").strip() == "None []"
+
+
+def test_orbit_drag_ending_on_a_figure_does_not_select_it(session):
+    page = session
+    L.kernel_exec(page, "evo.selected = []; evo.rejected = []")
+    box, x, y = _chest_pixel(page, 7)
+    before = L.kernel_exec(page, "print(tuple(round(v, 4) for v in evo.view.camera.position))")
+    # press beside figure 7, drag (orbits the camera), release on figure 7
+    page.mouse.move(box["x"] + x - 90, box["y"] + y)
+    page.mouse.down()
+    page.mouse.move(box["x"] + x, box["y"] + y, steps=8)
+    page.mouse.up()
+    deadline = time.monotonic() + 10
+    while True:
+        moved = L.kernel_exec(
+            page, "print(tuple(round(v, 4) for v in evo.view.camera.position))") != before
+        if moved or time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    time.sleep(1.5)  # a pick, if one was sent, has arrived by now
+    assert moved, "the drag did not orbit the camera"
+    assert L.kernel_exec(page, "print(evo.selected)").strip() == "[]"
+    # a plain click after the drag still selects
+    page.mouse.click(box["x"] + x, box["y"] + y)
+    deadline = time.monotonic() + 20
+    while "[7]" not in L.kernel_exec(page, "print(evo.selected)"):
+        assert time.monotonic() < deadline, "a click after the drag did not select"
+        time.sleep(0.2)
+    L.kernel_exec(page, "evo.selected = []; evo.view.reset_camera()")
