@@ -11,6 +11,7 @@ origin is on the figure's vertical axis, so spinning the group turns the figure 
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import math
 import time
@@ -30,6 +31,8 @@ CELL_WIDTH = 2.1
 CELL_HEIGHT = 2.3
 FIGURE_MID_HEIGHT = 0.95
 FOV = 30.0
+#: The browser render loop pauses after the rotation has been still this long (seconds).
+IDLE_S = 2.0
 #: A pick this soon (seconds) after the camera moved in the browser ends a drag: ignored.
 DRAG_WINDOW_S = 0.4
 ELEVATION_DEG = 8.0
@@ -312,6 +315,8 @@ class PopulationView:
         self._time_links: list = []
         self._time_sources: list = []
         self._playing = False
+        self._frame_changed_at = -math.inf
+        self._idle_handle = None
         self.layout: GridLayout | None = None
 
     # -- geometry ---------------------------------------------------------------------
@@ -467,9 +472,31 @@ class PopulationView:
         source.observe(self._on_frame_change, names=["value"])
 
     def _on_frame_change(self, change) -> None:
-        # The browser applies frames itself; the kernel only starts the render loop once.
+        # The browser applies frames itself; the kernel only starts its render loop when
+        # the rotation starts moving and pauses it once the rotation has been still for
+        # IDLE_S (the loop redraws every frame, a whole CPU core on software WebGL).
+        self._frame_changed_at = time.monotonic()
         if not self._playing and self.action is not None:
             self.start_animation()
+        self._schedule_idle_check(IDLE_S)
+
+    def _schedule_idle_check(self, delay: float) -> None:
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:  # no event loop (plain Python, tests): the loop keeps running
+            return
+        if self._idle_handle is not None:
+            self._idle_handle.cancel()
+        self._idle_handle = loop.call_later(delay, self._pause_when_idle)
+
+    def _pause_when_idle(self) -> None:
+        self._idle_handle = None
+        still = time.monotonic() - self._frame_changed_at
+        if still < IDLE_S:
+            self._schedule_idle_check(IDLE_S - still)
+        elif self._playing and self.action is not None:
+            self.action.pause()
+            self._playing = False
 
     def start_animation(self) -> None:
         """Start the browser-side loop that applies the animation time to the figures."""
@@ -491,9 +518,9 @@ class PopulationView:
         ]
         clip = p3.AnimationClip(tracks=tracks, duration=float(FRAMES + 1))
         self._mixer = p3.AnimationMixer(self.root)
-        time = float(self._time_sources[0].value) if self._time_sources else 1.0
+        start = float(self._time_sources[0].value) if self._time_sources else 1.0
         self.action = p3.AnimationAction(
-            self._mixer, clip, self.root, timeScale=0.0, time=time, clampWhenFinished=True
+            self._mixer, clip, self.root, timeScale=0.0, time=start, clampWhenFinished=True
         )
         for source in self._time_sources:
             self._time_links.append(jslink((source, "value"), (self.action, "time")))

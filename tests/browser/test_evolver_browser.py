@@ -127,6 +127,20 @@ def test_rotation_slider_changes_the_picture(session):
     frame = int(L.kernel_exec(page, "print(evo.frame.value)").strip())
     assert frame > 1
     assert turned(after), "moving the rotation slider did not change the picture"
+    # once still, the browser stops redrawing every frame; moving the slider again turns
+    # the figures again
+    deadline = time.monotonic() + 15
+    while L.kernel_exec(page, "print(evo.view._playing, evo.view.action.paused)").split() \
+            != ["False", "True"]:
+        assert time.monotonic() < deadline, "the render loop did not pause when idle"
+        time.sleep(0.3)
+    before = L.snapshot(page)
+    hb = handle.bounding_box()
+    page.mouse.move(hb["x"] + hb["width"] / 2, hb["y"] + hb["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(hb["x"] + 100, hb["y"] + hb["height"] / 2, steps=6)
+    page.mouse.up()
+    assert turned(_wait_image(page, turned, timeout=20)), "no turn after the pause"
 
 
 def test_next_generation_draws_new_population(session):
