@@ -7,7 +7,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: lab test lint bench chromium notebooks clean
+.PHONY: lab test lint bench bench-widget bench-preference chromium notebooks clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -40,9 +40,16 @@ $(VENV)/node_modules/gltf-validator: $(BIN)/python
 test: $(VENV)/.test $(VENV)/node_modules/gltf-validator chromium lint
 	$(BIN)/python -m pytest --nbval-lax
 
+# Benchmarks print JSON (speed is measured here, never in timed tests).
 bench: $(VENV)/.test
 	$(BIN)/python benchmarks/bench_mesh.py
 	$(BIN)/python benchmarks/bench_evolution.py
+
+bench-widget: $(VENV)/.test chromium
+	$(BIN)/python benchmarks/bench_widget.py
+
+bench-preference: $(VENV)/.test
+	$(BIN)/python benchmarks/bench_preference.py
 
 # Re-execute the notebooks in place (after changing the prototype or designer data,
 # their checked outputs change).
