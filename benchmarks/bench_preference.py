@@ -8,13 +8,19 @@ Prints one JSON object:
 - ``comparison``: for each noise level, the median number of generations a simulated user
   (`humevo.simulated`) needs before a shown figure comes within ``within`` metres of a
   hidden target body, plain GA versus guided, over several targets and seeds. Both arms
-  show the same number of figures per generation (12); runs that never arrive count as
-  ``max_generations + 1``. Per row also the ratio guided/plain of each target's median
-  over seeds (its median and worst over targets), the worst single-run ratio and the
-  number of runs where guided took longer.
+  show the same number of figures per generation (12) and stop at the same cap,
+  ``max_generations`` (150). A run that never arrives is censored: it counts as
+  ``max_generations + 1`` when ranking, and a median (or per-target median) that
+  depends on a censored run is reported as a lower bound, the string ``"> 150"`` or
+  ``">= 146.5"``, never as a number; a ``fewer`` or ratio computed from a censored plain
+  median is a bound (``">= 0.6"``, ``"<= 0.4"``), one from a censored guided median is
+  ``null``, and ``censored_targets_*`` counts the targets whose median over seeds is
+  censored. Per row also the ratio guided/plain of each target's median over seeds
+  (its median and worst over targets), the worst single-run ratio and the number of runs
+  where guided took longer.
 
 Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_preference.py [--targets 6
---seeds 4 --jobs 2]``.
+--seeds 8 --jobs 2]`` (about 3 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -73,6 +79,33 @@ def _generations(best, within: float, max_generations: int) -> int:
     return int(hit[0]) if hit.size else max_generations + 1
 
 
+def _cut(counts, cap: int, axis=None):
+    """Whether the median of ``counts`` depends on a run that never arrived.
+
+    The upper middle value (the middle one for an odd count) is then ``cap + 1``, and
+    the median, with those runs counted as ``cap + 1``, is only a lower bound.
+    """
+    counts = np.sort(np.asarray(counts), axis=axis)
+    n = counts.size if axis is None else counts.shape[axis]
+    return np.take(counts.reshape(-1) if axis is None else counts, n // 2, axis=axis) > cap
+
+
+def _censored(median: float, cut: bool, cap: int):
+    """A median as a number, or as a lower bound (a string) when it is censored."""
+    if not cut:
+        return median
+    return f"> {cap}" if median > cap else f">= {median:g}"
+
+
+def _bounded(value: float, plain_cut: bool, guided_cut: bool, sign: str):
+    """A ratio or saving, as a bound (a string) when the plain median is censored."""
+    if guided_cut:
+        return None  # guided's median is unknown too: no number, not even a bound
+    if plain_cut:
+        return f"{sign}{value:.3f}"
+    return round(value, 3)
+
+
 def compare(*, targets: int, seeds: int, noises, guidances, within, max_generations: int,
             population: int, jobs: int = 1) -> list[dict]:
     """One row per (distance, noise): medians, reached counts and per-target ratios.
@@ -92,6 +125,7 @@ def compare(*, targets: int, seeds: int, noises, guidances, within, max_generati
         curves = [_run(job) for job in work]
     curve = dict(zip(work, curves, strict=True))
     rows = []
+    cap = max_generations
     for w in within:
         for noise in noises:
             def table(g, noise=noise, w=w):
@@ -100,22 +134,39 @@ def compare(*, targets: int, seeds: int, noises, guidances, within, max_generati
                     max_generations) for s in range(seeds)] for t in range(targets)])
 
             plain = table(0.0)
+            plain_med = float(np.median(plain))
+            plain_target = np.median(plain, axis=1)
+            plain_cut = _cut(plain, cap, axis=1)
             row = {"within_m": w, "noise": noise, "runs": plain.size,
-                   "median_plain": float(np.median(plain)),
-                   "reached_plain": int((plain <= max_generations).sum())}
+                   "median_plain": _censored(plain_med, _cut(plain, cap), cap),
+                   "reached_plain": int((plain <= cap).sum()),
+                   "censored_targets_plain": int(plain_cut.sum())}
             for name, g in arms.items():
                 if name == "plain":
                     continue
                 guided = table(g)
+                guided_med = float(np.median(guided))
+                guided_target = np.median(guided, axis=1)
                 # "never much worse": guided/plain of each target's median over seeds
-                per_target = np.median(guided, axis=1) / np.maximum(np.median(plain, axis=1), 1)
+                per_target = guided_target / np.maximum(plain_target, 1)
+                # A target whose plain median is censored has a ratio that is only an
+                # upper bound (plain took longer than the cap); a censored guided median
+                # leaves the ratio unknown.
+                guided_cut = _cut(guided, cap, axis=1)
+                worst = int(np.argmax(per_target))
                 row |= {
-                    f"median_{name}": float(np.median(guided)),
-                    f"reached_{name}": int((guided <= max_generations).sum()),
-                    f"fewer_{name}": round(
-                        1 - float(np.median(guided)) / max(float(np.median(plain)), 1), 3),
-                    f"median_target_ratio_{name}": round(float(np.median(per_target)), 3),
-                    f"worst_target_ratio_{name}": round(float(per_target.max()), 3),
+                    f"median_{name}": _censored(guided_med, _cut(guided, cap), cap),
+                    f"reached_{name}": int((guided <= cap).sum()),
+                    f"censored_targets_{name}": int(guided_cut.sum()),
+                    f"fewer_{name}": _bounded(
+                        1 - guided_med / max(plain_med, 1), bool(_cut(plain, cap)),
+                        bool(_cut(guided, cap)), ">= "),
+                    f"median_target_ratio_{name}": _bounded(
+                        float(np.median(per_target)), bool(plain_cut.any()),
+                        bool(guided_cut.any()), "<= "),
+                    f"worst_target_ratio_{name}": _bounded(
+                        float(per_target[worst]), bool(plain_cut[worst]),
+                        bool(guided_cut.any()), "<= "),
                     f"worst_run_ratio_{name}": round(
                         float((guided / np.maximum(plain, 1)).max()), 3),
                     f"worse_runs_{name}": int((guided > plain).sum()),
@@ -128,12 +179,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     parser.add_argument("--targets", type=int, default=6)
-    parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--seeds", type=int, default=8)
     parser.add_argument("--noise", default="0,0.5,1")
-    parser.add_argument("--guidance", default="0.5,1")
+    parser.add_argument("--guidance", default="1")
     parser.add_argument("--within", default="0.01,0.012")
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--max-generations", type=int, default=60)
+    parser.add_argument("--max-generations", type=int, default=150)
     args = parser.parse_args()
     fit_ms, tell_ms = bench_fit(args.repeat)
     start = time.perf_counter()
