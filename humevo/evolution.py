@@ -9,6 +9,7 @@ random state, and optionally a session file that it saves after every change.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -463,14 +464,14 @@ def _breed(pop, sel, settings: Settings, rng):
 def _next_generation(pop, sel, rej, settings: Settings, rng, earlier_pairs):
     """Breed as the GA does or, with guidance, oversample and let the preference model pick.
 
-    ``earlier_pairs`` are the pairwise differences of the earlier selections (oldest
+    ``earlier_pairs()`` gives the pairwise differences of the earlier selections (oldest
     first); the model is fitted on them plus this selection. With guidance 0 this is
-    `_breed` exactly: no extra random draws, no model.
+    `_breed` exactly: no extra random draws, no model, and the pairs are never built.
     """
     if settings.guidance == 0.0:
         return _breed(pop, sel, settings, rng)
     model = _preference._fit(
-        [*earlier_pairs, _pairs_of(pop, sel, rej)], _preference.REGULARIZATION,
+        [*earlier_pairs(), _pairs_of(pop, sel, rej)], _preference.REGULARIZATION,
         _preference.DECAY,
     )
     n = settings.population
@@ -765,7 +766,8 @@ class Evolution:
         sel, rej = _selection(selected, rejected, pop.shape[0])
         state = self._rng.bit_generator.state
         genomes, parents, mutated = _next_generation(
-            pop, sel, rej, settings, self._rng, self._earlier_pairs(len(self._history))
+            pop, sel, rej, settings, self._rng,
+            functools.partial(self._earlier_pairs, len(self._history)),
         )
         self._settings = settings
         self._append(_record(
@@ -871,7 +873,8 @@ class Evolution:
             pop = self._history[record.parent_generation].genomes
             index = self._generation_index(generation)
             return _next_generation(
-                pop, record.selected, record.rejected, s, rng, self._earlier_pairs(index)
+                pop, record.selected, record.rejected, s, rng,
+                functools.partial(self._earlier_pairs, index),
             )[0]
         return record.genomes.copy()
 
