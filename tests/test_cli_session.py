@@ -1,6 +1,5 @@
 """End-to-end tests of the session CLI commands (humevo.cli_session) on a temporary directory."""
 
-import argparse
 import json
 import os
 import subprocess
@@ -9,20 +8,13 @@ import sys
 import numpy as np
 import pytest
 
-from humevo import cli_session
+from humevo.cli import main as cli_main
 from humevo.evolution import Evolution, Settings
 
 
 def main(argv):
-    """What humevo.cli does: parse, dispatch, turn user errors into one line and code 2."""
-    parser = argparse.ArgumentParser(prog="humevo")
-    cli_session.register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args([str(a) for a in argv])
-    try:
-        return args.func(args)
-    except (cli_session.CLIError, ValueError, OSError) as exc:
-        print(f"humevo: error: {exc}", file=sys.stderr)
-        return 2
+    """The real ``humevo`` entry point, on arguments given as any objects."""
+    return cli_main([str(a) for a in argv])
 
 
 def snapshot(directory):

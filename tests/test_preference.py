@@ -1,14 +1,12 @@
 """Tests of the preference model, guided breeding, explanations and the --guided CLI."""
 
-import argparse
-import sys
 import time
 
 import numpy as np
 import pytest
 
-from humevo import cli_session
 from humevo import preference as pref
+from humevo.cli import main as cli_main
 from humevo.evolution import Evolution, Settings, breed
 from humevo.genes import GENE_INDEX, GENE_NAMES, N_GENES
 from humevo.simulated import SimulatedUser, distance, generations_to_target
@@ -319,14 +317,8 @@ def test_generations_to_target_stops_when_reached():
 
 
 def _main(argv):
-    parser = argparse.ArgumentParser(prog="humevo")
-    cli_session.register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args([str(a) for a in argv])
-    try:
-        return args.func(args)
-    except (cli_session.CLIError, ValueError, OSError) as exc:
-        print(f"humevo: error: {exc}", file=sys.stderr)
-        return 2
+    """The real ``humevo`` entry point, on arguments given as any objects."""
+    return cli_main([str(a) for a in argv])
 
 
 def test_cli_next_guided_and_show_explain(tmp_path, capsys):
