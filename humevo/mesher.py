@@ -60,6 +60,36 @@ class Mesh:
         """Vertical extent in metres."""
         return float(self.vertices[:, 1].max() - self.vertices[:, 1].min())
 
+    def simplified(self, fraction: float) -> Mesh:
+        """A lighter copy with about ``fraction`` of the triangles (quadric decimation).
+
+        The shape stays closed and consistently wound; normals are recomputed
+        (area-weighted). Uses the ``fast-simplification`` package (installed with the
+        ``notebook`` extra, where the widget draws simplified previews).
+
+        Parameters
+        ----------
+        fraction : float
+            In (0, 1]; 1 returns this mesh.
+        """
+        if isinstance(fraction, bool) or not isinstance(fraction, (int, float, np.floating)) \
+                or not 0.0 < fraction <= 1.0:
+            raise ValueError(f"fraction must be a number in (0, 1], got {fraction!r}")
+        if fraction == 1.0:
+            return self
+        try:
+            import fast_simplification
+        except ImportError:
+            raise ImportError(
+                "Mesh.simplified needs the fast-simplification package: "
+                "pip install 'humevo[notebook]' or pip install fast-simplification"
+            ) from None
+        verts, faces = fast_simplification.simplify(
+            self.vertices, self.faces, target_reduction=1.0 - float(fraction))
+        verts = verts.astype(np.float32)
+        faces = faces.astype(np.uint32)
+        return Mesh(vertices=verts, faces=faces, normals=_vertex_normals(verts, faces))
+
     def to_trimesh(self):
         """The mesh as a :class:`trimesh.Trimesh` (no processing, normals kept)."""
         import trimesh
@@ -68,6 +98,19 @@ class Mesh:
             vertices=np.array(self.vertices), faces=np.array(self.faces),
             vertex_normals=np.array(self.normals), process=False,
         )
+
+
+def _vertex_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Unit vertex normals, the area-weighted sum of the adjacent faces' normals."""
+    tri = verts[faces].astype(np.float64)
+    face_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # length = 2 area
+    normals = np.empty((len(verts), 3))
+    corners = faces.ravel()
+    for a in range(3):
+        normals[:, a] = np.bincount(corners, weights=np.repeat(face_normals[:, a], 3),
+                                    minlength=len(verts))
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
+    return normals.astype(np.float32)
 
 
 def crossing_mask(inside: np.ndarray, boxes=None) -> np.ndarray:

@@ -150,3 +150,19 @@ def test_asymmetric_prototype_is_meshed_whole():
     check_mesh(m)
     pelvis = m.vertices[np.abs(m.vertices[:, 1] - 0.93) < 0.01]
     assert pelvis[:, 0].max() > -pelvis[:, 0].min() + 0.01  # wider on the +X side
+
+
+def test_simplified_mesh_keeps_a_closed_body_with_fewer_triangles():
+    m = humevo.mesh(humevo.random_genomes(1, rng=8)[0])
+    half = m.simplified(0.5)
+    check_mesh(half)
+    assert 0.45 * len(m.faces) < len(half.faces) < 0.55 * len(m.faces)
+    assert half.to_trimesh().volume == pytest.approx(m.to_trimesh().volume, rel=0.01)
+    assert half.height == pytest.approx(m.height, abs=0.01)
+    # recomputed normals agree with the field's gradient normals at nearby vertices
+    _, nearest = cKDTree(m.vertices).query(half.vertices)
+    assert np.median(np.sum(half.normals * m.normals[nearest], axis=1)) > 0.98
+    assert m.simplified(1.0) is m
+    for bad in (0, 1.5, "half", True):
+        with pytest.raises(ValueError, match="fraction must be a number in"):
+            m.simplified(bad)

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 import trimesh
-from humevo.widgets import Evolver, _three
+from humevo.widgets import Evolver, _three, evolver
 
 import humevo
 from humevo.evolution import Evolution, Settings
@@ -31,8 +31,10 @@ def test_population_is_shown_in_one_renderer(evo):
         assert position.dtype == np.float32 and position.shape[1] == 3
         assert normal.dtype == np.float32 and normal.shape == position.shape
         assert index.dtype == np.uint32 and index.ndim == 1
-        expected = humevo.mesh(evo.population[i])
+        # the view draws the preview mesh simplified to DISPLAY_FRACTION of its triangles
+        expected = humevo.mesh(evo.population[i]).simplified(evolver.DISPLAY_FRACTION)
         assert len(position) == len(expected.vertices)
+        np.testing.assert_array_equal(index, expected.faces.ravel())
 
 
 def test_click_selects_and_again_deselects(evo):
@@ -281,3 +283,16 @@ def test_a_pick_right_after_the_camera_moved_is_a_drag_not_a_click(monkeypatch):
     evo.view.reset_camera()  # moving the camera from Python is not a drag
     evo.view.pick(2)
     assert evo.selected == [3, 2]
+
+
+def test_every_figure_is_sent_in_under_400_kb():
+    evo = Evolver(population=16, seed=5)
+    sizes = []
+    for i in range(16):
+        geometry = evo.view._cells[i].geometry
+        arrays = [geometry.attributes["position"].array, geometry.attributes["normal"].array,
+                  geometry.index.array]
+        assert [a.dtype for a in arrays] == [np.float32, np.float32, np.uint32]
+        sizes.append(sum(a.nbytes for a in arrays))
+    assert max(sizes) < 400_000
+    assert evo.bytes_sent == sum(sizes)

@@ -39,8 +39,13 @@ def _reported(method):
     return wrapper
 
 
+#: The view draws each preview mesh simplified to this fraction of its triangles: on
+#: software WebGL a frame of 16 figures takes half as long and each figure half the bytes.
+DISPLAY_FRACTION = 0.5
+
+
 def _mesh_arrays(genome, resolution="preview"):
-    m = humevo.mesh(genome, resolution=resolution)
+    m = humevo.mesh(genome, resolution=resolution).simplified(DISPLAY_FRACTION)
     return figure_arrays(m.vertices, m.faces, m.normals)
 
 
