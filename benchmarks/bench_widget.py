@@ -157,7 +157,7 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path) -> 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[16, 48])
-    parser.add_argument("--clicks", type=int, default=5)
+    parser.add_argument("--clicks", type=int, default=15)
     parser.add_argument("--generations", type=int, default=3)
     parser.add_argument("--screenshots", type=Path, default=L.REPO / "artifacts" / "browser")
     args = parser.parse_args(argv)
