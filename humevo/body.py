@@ -14,7 +14,7 @@ from .equations import (
     posture_angles,
     segment_scale,
 )
-from .genes import CHEST, DIMENSIONS, LAYER_SLICES, PARTS, POSTURE, SEGMENTS, as_genomes
+from .genes import DIMENSIONS, LAYER_SLICES, PARTS, SEGMENTS, as_genomes
 from .model import Model, default_model
 
 _SEG_SLICE = LAYER_SLICES["segment"]
@@ -209,4 +209,4 @@ def _place(genomes: np.ndarray, model: Model) -> Bodies:
     )
 
 
-__all__ = ["Bodies", "place", "segment_scales", "POSTURE", "CHEST"]
+__all__ = ["Bodies", "place", "segment_scales"]

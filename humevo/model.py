@@ -19,7 +19,6 @@ import numpy as np
 
 from .genes import (
     CHEST,
-    DIMENSIONS,
     GENE_INDEX,
     HIGH_LEVEL,
     N_GENES,
@@ -324,4 +323,4 @@ def default_model() -> Model:
     return Model.from_data()
 
 
-__all__ = ["Model", "default_model", "load_prototype_data", "load_designer_data", "DIMENSIONS"]
+__all__ = ["Model", "default_model", "load_prototype_data", "load_designer_data"]
