@@ -296,3 +296,21 @@ def test_every_figure_is_sent_in_under_400_kb():
         sizes.append(sum(a.nbytes for a in arrays))
     assert max(sizes) < 400_000
     assert evo.bytes_sent == sum(sizes)
+
+
+def test_resume_continues_an_autosaved_session_after_a_crash(tmp_path):
+    path = tmp_path / "s.json"
+    first = Evolver.resume(path, population=6, seed=4)
+    first.selected = [1, 4]
+    first.next_button.click()
+    first.edit(2)
+    first.set_gene("height", 0.9)
+    first.apply_button.click()
+    saved = first.population
+    del first  # the kernel dies; the cell is run again
+    again = Evolver.resume(path, population=6, seed=4)
+    np.testing.assert_array_equal(again.population, saved)
+    assert again.run.generation == 2 and again.run.current.kind == "edit"
+    again.selected = [0]
+    again.next_button.click()
+    assert Evolution.load(path).generation == 3

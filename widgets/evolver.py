@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import html
+import os
 import traceback
 
 import ipywidgets as W
@@ -294,6 +295,27 @@ class Evolver(W.VBox):
         ])
 
     # ------------------------------------------------------------------ public API
+
+    @classmethod
+    def resume(cls, path, population: int = 12, seed=None, **kwargs) -> Evolver:
+        """Continue the session autosaved at ``path``, or start one there if there is none.
+
+        Re-running a cell with ``Evolver.resume("my.json")`` after a crashed or restarted
+        kernel picks up exactly where the last change left off.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            Session file; autosaved after every change.
+        population, seed :
+            Used only when a new session is started.
+        **kwargs
+            Passed on to `Evolver` (e.g. ``settings``, ``width``, ``height``).
+        """
+        if os.path.exists(path):
+            kwargs.pop("settings", None)
+            return cls(run=Evolution.load(path), **kwargs)
+        return cls(population=population, seed=seed, path=path, **kwargs)
 
     @property
     def population(self) -> np.ndarray:
