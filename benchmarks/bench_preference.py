@@ -179,7 +179,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     parser.add_argument("--targets", type=int, default=6)
-    parser.add_argument("--seeds", type=int, default=8)
+    parser.add_argument("--seeds", type=int, default=16)
     parser.add_argument("--noise", default="0,0.5,1")
     parser.add_argument("--guidance", default="1")
     parser.add_argument("--within", default="0.01,0.012")
