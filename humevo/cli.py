@@ -54,21 +54,16 @@ def _genome_arg(text: str, seed):
 
 
 def _cmd_mesh(args) -> int:
-    from .export import export_mesh, mesh_format
-    from .mesher import mesh, voxel_size
+    from .export import export_mesh
+    from .mesher import mesh
 
-    out = Path(args.out)
-    try:
-        mesh_format(out)
-        voxel = voxel_size(args.resolution)
-    except (ValueError, TypeError) as exc:
-        raise CLIError(str(exc).replace("path must", "--out must").replace(
-            "resolution must", "--resolution must")) from None
+    out = cli_session.mesh_out(args.out)
+    resolution = cli_session.resolution_arg(args.resolution)
     if not out.parent.is_dir():
         raise CLIError(f"--out directory {str(out.parent)!r} does not exist")
     genome = _genome_arg(args.genome, args.seed)
     start = time.perf_counter()
-    m = mesh(genome, resolution=voxel)
+    m = mesh(genome, resolution=resolution)
     tm = m.to_trimesh()
     export_mesh(m, out)
     seconds = time.perf_counter() - start

@@ -18,8 +18,6 @@ from pathlib import Path
 
 __all__ = ["CLIError", "register"]
 
-MESH_FORMATS = (".glb", ".obj", ".stl", ".ply")
-
 
 class CLIError(Exception):
     """A user error on the command line: printed as ``humevo: error: ...``, exit code 2."""
@@ -253,7 +251,19 @@ def cmd_show(args) -> int:
     return 0
 
 
-def _resolution(text):
+def mesh_out(text) -> Path:
+    """Check ``--out`` for a mesh file (suffix and folder) before any meshing starts."""
+    from humevo.export import mesh_format
+
+    out = Path(text)
+    try:
+        mesh_format(out)
+    except ValueError as exc:
+        raise CLIError(str(exc).replace("path must", "--out must", 1)) from None
+    return out
+
+
+def resolution_arg(text):
     """Check ``--resolution`` before any meshing starts."""
     from humevo.mesher import voxel_size
 
@@ -276,13 +286,11 @@ def cmd_export(args) -> int:
     """``humevo export``: mesh one figure of the current generation and write it to a file."""
     run = _load(args.session)
     index = _figure(run, args.figure)
-    out = Path(args.out)
-    if out.suffix.lower() not in MESH_FORMATS:
-        raise CLIError(f"--out must end in one of {', '.join(MESH_FORMATS)}, got {out.name!r}")
+    out = mesh_out(args.out)
     from humevo.export import export_mesh
     from humevo.mesher import mesh
 
-    resolution = _resolution(args.resolution)
+    resolution = resolution_arg(args.resolution)
     figure = mesh(run.current.genomes[index], resolution=resolution)
     _replace_atomically(out, lambda tmp: export_mesh(figure, tmp))
     print(f"{out}: figure {index} of generation {run.generation}, "
@@ -299,7 +307,7 @@ def cmd_sheet(args) -> int:
     columns = _int(args.columns, "--columns", lo=1)
     from humevo.mesher import mesh
 
-    meshes = mesh(run.current.genomes, resolution=_resolution(args.resolution))
+    meshes = mesh(run.current.genomes, resolution=resolution_arg(args.resolution))
     if not isinstance(meshes, list):
         meshes = [meshes]
     title = f"generation {run.generation}"

@@ -170,8 +170,11 @@ def test_export_failure_midway_leaves_nothing(session, tmp_path, monkeypatch, ca
             fh.write(b"half a mesh")
         raise OSError("disk full")
 
+    from humevo.export import mesh_format
+
     fake = types.ModuleType("humevo.export")
     fake.export_mesh = export_mesh
+    fake.mesh_format = mesh_format
     monkeypatch.setitem(sys.modules, "humevo.export", fake)
     out = tmp_path / "f.obj"
     out.write_bytes(b"old export")
