@@ -692,6 +692,7 @@ class Evolution:
         self._history: list[Record] = [_record(genomes, "initial", settings, rng_state=state)]
         self._current = 0
         self._pair_cache: dict[int, np.ndarray] = {}
+        self._preference_cache = None  # (history length, Preference)
         if self.path is not None and self.autosave:
             if os.path.exists(self.path) and not overwrite:
                 raise FileExistsError(
@@ -886,10 +887,15 @@ class Evolution:
         Every ``"bred"`` record counts, on every branch: its selected figures are preferred
         to the unmarked ones and those to the rejected ones (see `humevo.preference.fit`).
         """
-        return _preference._fit(
-            self._earlier_pairs(len(self._history)), _preference.REGULARIZATION,
-            _preference.DECAY,
-        )
+        # The history only grows, so the model depends on its length alone; the widget
+        # asks for explanations after every change and should not refit each time.
+        n = len(self._history)
+        if self._preference_cache is None or self._preference_cache[0] != n:
+            model = _preference._fit(
+                self._earlier_pairs(n), _preference.REGULARIZATION, _preference.DECAY,
+            )
+            self._preference_cache = (n, model)
+        return self._preference_cache[1]
 
     def explain(self, top: int = 5) -> _preference.Explanation:
         """The genes the person seems to be steering, strongest first.
@@ -974,6 +980,7 @@ class Evolution:
         run._history = records
         run._current = current
         run._pair_cache = {}
+        run._preference_cache = None
         return run
 
     def save(self, path=None) -> None:

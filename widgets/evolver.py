@@ -398,7 +398,6 @@ class Evolver(W.VBox):
         genomes = self.run.ask()
         n = len(genomes)
         arrays: list = []
-        changed = []
         self.progress.max = n
         self.progress.value = 0
         self.progress.layout.visibility = "visible"
@@ -410,7 +409,6 @@ class Evolver(W.VBox):
                     arrays.append(None)
                 else:
                     arrays.append(_mesh_arrays(genome))
-                    changed.append(i)
                 self.progress.value = i + 1
             self.bytes_sent = sum(payload_bytes(a) for a in arrays if a is not None)
             with self.view.batch():
