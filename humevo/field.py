@@ -120,6 +120,37 @@ def _superquadric(m, dx, dy, dz, e):
     return total ** (2.0 / e)
 
 
+def field_at(bodies: Bodies, points: np.ndarray, balls=None) -> np.ndarray:
+    """The field at arbitrary points, every figure at once.
+
+    Parameters
+    ----------
+    bodies : Bodies
+        N placed figures.
+    points : ndarray of shape (N, M, 3)
+        M points per figure, metres.
+    balls : array of int, optional
+        Only these metaballs contribute (default: all).
+
+    Returns
+    -------
+    field : ndarray of shape (N, M), float64
+    """
+    if balls is None:
+        balls = np.arange(bodies.centers.shape[1])
+    field = np.zeros(points.shape[:2])
+    for b in np.asarray(balls).tolist():
+        d = points - bodies.centers[:, b, None, :]
+        u = d @ np.swapaxes(bodies.local_from_world[:, b], -1, -2)  # (N, M, 3) ball coords
+        e = bodies.exponent[:, b]
+        r2 = (u * u).sum(-1)
+        if np.any(e != 2.0):
+            ee = e[:, None, None]
+            r2 = np.where(e[:, None] == 2.0, r2, (np.abs(u) ** ee).sum(-1) ** (2.0 / ee[..., 0]))
+        field += bodies.strength[b] * kernel(r2)
+    return field
+
+
 def sample_dense(bodies: Bodies, i: int, grid: Grid) -> np.ndarray:
     """Naive reference: every ball over the whole grid in float64 (for tests and benchmarks)."""
     x, y, z = np.meshgrid(*[grid.axis(a).astype(np.float64) for a in range(3)], indexing="ij")

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .body import Bodies, _place
+from .field import field_at
 from .genes import as_genomes
 from .model import Model, default_model
 
@@ -128,22 +129,6 @@ def _reach(bodies: Bodies, model: Model, balls: np.ndarray, direction: np.ndarra
     return (along + radius / model.support_factor[balls]).max(axis=1)
 
 
-def _field_on(bodies: Bodies, points: np.ndarray, balls: np.ndarray) -> np.ndarray:
-    """The implicit field at ``points`` (N, M, 3) from the metaballs ``balls``, shape (N, M)."""
-    field = np.zeros(points.shape[:2])
-    for b in balls.tolist():
-        d = points - bodies.centers[:, b, None, :]
-        u = d @ np.swapaxes(bodies.local_from_world[:, b], -1, -2)  # (N, M, 3) local coords
-        e = bodies.exponent[:, b]
-        r2 = (u * u).sum(-1)
-        if np.any(e != 2.0):
-            ee = e[:, None, None]
-            r2 = np.where(e[:, None] == 2.0, r2, (np.abs(u) ** ee).sum(-1) ** (2.0 / ee[..., 0]))
-        t = np.maximum(1.0 - r2, 0.0)
-        field += bodies.strength[b] * t * t * t
-    return field
-
-
 def _slice_points(height: np.ndarray, xs: np.ndarray, zs: np.ndarray) -> np.ndarray:
     """Points (N, X * Z, 3) of an x-z grid (same for every figure) at each figure's height."""
     gx, gz = np.meshgrid(xs, zs, indexing="ij")
@@ -192,7 +177,7 @@ def _surface_width(bodies: Bodies, height: np.ndarray) -> np.ndarray:
     z_hi = float(np.max(np.where(cut[:, balls], c[..., 2] + e[..., 2], 0.0)))
     xs = np.arange(0.0, x_max + 2 * _COARSE_STEP, _COARSE_STEP)
     zs = np.arange(z_lo, z_hi + _COARSE_STEP, _COARSE_STEP)
-    f = _field_on(bodies, _slice_points(height, xs, zs), balls)
+    f = field_at(bodies, _slice_points(height, xs, zs), balls)
     f = f.reshape(n, xs.size, zs.size) - bodies.iso_level
     coarse = _outermost(f, xs)  # (N, Z)
     best = np.argmax(coarse, axis=1)
@@ -205,7 +190,7 @@ def _surface_width(bodies: Bodies, height: np.ndarray) -> np.ndarray:
     pts[..., 0] = fine_x[:, :, None]
     pts[..., 1] = height[:, None, None]
     pts[..., 2] = fine_z[:, None, :]
-    f = _field_on(bodies, pts.reshape(n, -1, 3), balls).reshape(n, offsets.size, 3)
+    f = field_at(bodies, pts.reshape(n, -1, 3), balls).reshape(n, offsets.size, 3)
     f -= bodies.iso_level
     inside = f > 0
     last = offsets.size - 1 - np.argmax(inside[:, ::-1], axis=1)  # (N, 3)
