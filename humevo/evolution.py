@@ -16,7 +16,7 @@ import numpy as np
 
 from humevo import preference as _preference
 from humevo import session as _session
-from humevo.genes import GENE_INDEX, as_genomes
+from humevo.genes import GENE_INDEX, as_genome
 from humevo.locking import UNCHECKED
 from humevo.model import PROTOTYPES, Model, load_model, resolve_model
 
@@ -291,10 +291,7 @@ class Evolution:
                     raise ValueError(f"unknown gene name {name!r}; see humevo.genes.GENE_NAMES")
                 new[GENE_INDEX[name]] = check_float(value, f"genome[{name!r}]", hi=1.0)
         else:
-            new, single = as_genomes(genome, name="genome")
-            if not single:
-                raise ValueError(f"genome must have shape (96,), got shape {np.shape(genome)}")
-            new = new[0]
+            new = as_genome(genome)
         genomes = pop.copy()
         genomes[index] = new
         mutated = np.zeros(genomes.shape, dtype=bool)

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import jsonio, limits
 from .atomic import write_bytes_atomic
-from .genes import GENE_NAMES, as_genomes, genome_from_mapping
+from .genes import GENE_NAMES, as_genome, genome_from_mapping
 from .limits import quote
 from .mesher import Mesh
 
@@ -78,10 +78,8 @@ def export_mesh(mesh: Mesh, path, *, animations=None) -> Path:
 
 def genome_to_json(genome) -> str:
     """JSON text of one genome: an object mapping the 96 gene names to alleles."""
-    arr, single = as_genomes(genome, name="genome")
-    if not single:
-        raise ValueError(f"genome must have shape (96,), got {np.shape(genome)}")
-    return json.dumps(dict(zip(GENE_NAMES, arr[0].tolist(), strict=True)), indent=1)
+    arr = as_genome(genome)
+    return json.dumps(dict(zip(GENE_NAMES, arr.tolist(), strict=True)), indent=1)
 
 
 def genome_from_json(text, *, source: str = "genome") -> np.ndarray:
@@ -118,8 +116,7 @@ def _genome_from_data(data, source: str) -> np.ndarray:
             raise ValueError(f"{source}: a genome list must hold 96 numbers, got {len(data)}")
         values = [jsonio.real_value(v, f"{source}: gene {i} ({GENE_NAMES[i]})")
                   for i, v in enumerate(data)]
-        arr, _ = as_genomes(np.array(values, dtype=float), name=f"{source}: genome")
-        return arr[0]
+        return as_genome(np.array(values, dtype=float), name=f"{source}: genome")
     raise ValueError(
         f"{source} must hold a list of 96 numbers or an object of gene names, "
         f"got {quote(data)}"

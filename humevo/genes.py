@@ -208,6 +208,14 @@ def as_genomes(genomes, *, name: str = "genomes") -> tuple[np.ndarray, bool]:
     return arr, single
 
 
+def as_genome(genome, *, name: str = "genome") -> np.ndarray:
+    """One genome, validated as `as_genomes` does, as a float64 array of shape (96,)."""
+    arr, single = as_genomes(genome, name=name)
+    if not single:
+        raise ValueError(f"{name} must have shape (96,), got shape {np.shape(genome)}")
+    return arr[0]
+
+
 def genome_from_mapping(values: dict) -> np.ndarray:
     """Genome from a ``{gene name: allele}`` mapping; unnamed genes stay at 0.5.
 

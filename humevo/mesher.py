@@ -16,6 +16,7 @@ from .poses import pose_quaternions
 from .skinning import Skeleton, skin
 from .skinning import rig as _rig
 from .topology import clear_specks, drop_specks, is_sphere, separated_field, thin_boxes
+from .validation import check_array
 
 #: Named voxel sizes in metres.
 RESOLUTIONS: dict[str, float] = {"preview": 0.018, "export": 0.005}
@@ -91,10 +92,7 @@ class Mesh:
         """
         if not self.rigged:
             raise ValueError("posed needs a rigged mesh (mesh(..., rig=True))")
-        world = np.asarray(world_from_joint, dtype=np.float64)
-        if world.shape != (len(self.skeleton), 4, 4):
-            raise ValueError(f"world_from_joint must have shape ({len(self.skeleton)}, 4, 4), "
-                             f"got {world.shape}")
+        world = check_array(world_from_joint, "world_from_joint", (len(self.skeleton), 4, 4))
         verts, normals = skin(self.vertices, self.joints, self.weights,
                               self.skeleton.world_from_joint(), world, self.normals)
         return Mesh(vertices=verts.astype(np.float32), faces=self.faces,

@@ -15,7 +15,7 @@ from matplotlib.patches import Ellipse
 
 from .body import Bodies
 from .model import Model, default_model
-from .validation import check_choice, check_indices, check_int
+from .validation import check_array, check_choice, check_indices, check_int
 
 #: Skin colour of every drawn body (RGB in [0, 1]).
 SKIN = np.array([0.85, 0.78, 0.72])
@@ -65,11 +65,7 @@ def shaded_triangles(vertices, faces, *, view: str = "front",
     light = toward + (np.array([-0.4, 0.6, 0.0]) if view == "front" else np.array([0.0, 0.6, 0.4]))
     light /= np.linalg.norm(light)
     if normals is not None:
-        smooth = np.asarray(normals, dtype=np.float64)
-        if smooth.shape != v.shape:
-            raise ValueError(f"normals must have the vertices' shape {v.shape}, "
-                             f"got {smooth.shape}")
-        smooth = smooth[f].sum(axis=1)
+        smooth = check_array(normals, "normals", v.shape)[f].sum(axis=1)
         norm = np.linalg.norm(smooth, axis=1)
         ok = norm > 0
         normal[ok] = smooth[ok] / norm[ok, None]

@@ -21,6 +21,8 @@ from importlib import resources
 
 import numpy as np
 
+from .validation import check_array
+
 _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
@@ -238,11 +240,7 @@ def pose_quaternions(pose, model) -> np.ndarray:
         pose = _named(pose)
     elif isinstance(pose, np.ndarray) or (isinstance(pose, (list, tuple)) and pose
                                           and not isinstance(pose[0], str)):
-        q = np.asarray(pose, dtype=float)
-        if q.shape != (s, 4):
-            raise ValueError(f"pose as an array must have shape ({s}, 4) (a quaternion per "
-                             f"segment), got {q.shape}")
-        return quat_normalize(q)
+        return quat_normalize(check_array(pose, "pose", (s, 4)))  # a quaternion per segment
     if not isinstance(pose, Mapping):
         raise TypeError(f"pose must be None, a name in {POSES}, a mapping of joint name to "
                         f"rotation or an ({s}, 4) array, got {type(pose).__name__}")

@@ -12,6 +12,7 @@ from humevo.genes import DEFAULT_ALLELE, N_GENES, as_genomes
 from humevo.looks import in_basis, visual, visual_basis
 from humevo.model import Model
 from humevo.validation import (
+    check_array,
     check_float,
     check_instance,
     check_int,
@@ -312,15 +313,8 @@ def fit_pairs(blocks: Sequence[np.ndarray], *, regularization: float = REGULARIZ
     decay = check_float(decay, "decay", hi=1.0, lo_open=True)
     if init is not None:
         check_instance(init, "init", Preference, "Preference or None")
-    blocks = list(blocks)
-    for k, block in enumerate(blocks):
-        if not isinstance(block, np.ndarray) or block.ndim != 2 or (
-            block.shape[1] != _n_features()
-        ):
-            raise ValueError(
-                f"blocks[{k}] must be an array of shape (P, {_n_features()}), got "
-                f"{type(block).__name__} of shape {np.shape(block)}"
-            )
+    blocks = [check_array(block, f"blocks[{k}]", (None, _n_features()), labels={0: "P"})
+              for k, block in enumerate(blocks)]
     w0 = None if init is None else init.weights
     return _fit(blocks, regularization, decay, w0, visual_basis(model))
 

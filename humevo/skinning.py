@@ -21,6 +21,7 @@ import numpy as np
 from .body import Bodies
 from .field import ball_kernel
 from .model import Model
+from .validation import check_array
 
 #: Most joints that move one vertex (glTF's JOINTS_0 / WEIGHTS_0 hold four).
 MAX_INFLUENCES = 4
@@ -88,10 +89,7 @@ class Skeleton:
         """Each joint's rotation relative to its parent when turned by ``rotations``
         from the rest pose: ``R_k @ rest_k`` (eq. (1)'s R_k, posture on top), (..., J, 3, 3).
         """
-        rotations = np.asarray(rotations, dtype=np.float64)
-        if rotations.shape[-3:] != (len(self), 3, 3):
-            raise ValueError(f"rotations must have shape ({len(self)}, 3, 3), "
-                             f"got {rotations.shape}")
+        rotations = check_array(rotations, "rotations", (..., len(self), 3, 3))
         return rotations @ self.rest_rotations
 
     def posed(self, rotations, root_offset=None) -> np.ndarray:

@@ -26,6 +26,7 @@ import numpy as np
 from humevo.limits import quote
 
 __all__ = [
+    "check_array",
     "check_bool",
     "check_choice",
     "check_float",
@@ -177,6 +178,50 @@ def check_selection(selected, rejected, size: int, *,
 
 
 # --------------------------------------------------------------------------- arrays
+
+
+def _shape_text(shape) -> str:
+    dims = ", ".join("*" if d is None else (d if isinstance(d, str) else str(d)) for d in shape)
+    return f"({dims},)" if len(shape) == 1 else f"({dims})"
+
+
+def check_array(value, name: str, shape, *, labels: Mapping[int, str] | None = None,
+                finite: bool = True) -> np.ndarray:
+    """``value`` as a float64 array of ``shape``; ``None`` in ``shape`` is any length.
+
+    A trailing ``...`` at the start of ``shape`` allows leading batch axes
+    (``(..., 3, 3)``). ``labels`` names free axes in the message (``{0: "P"}`` prints
+    ``(P, 20)``). Non-numeric input is a ``TypeError``; a wrong shape, or (with
+    ``finite``) NaN or infinity, a ``ValueError``, e.g.
+    ``normals must have shape (5344, 3), got shape (12, 3)``.
+    """
+    shape = tuple(shape)
+    batch = bool(shape) and shape[0] is Ellipsis
+    fixed = shape[1:] if batch else shape
+    shown = tuple((labels or {}).get(k, d) if d is None else d for k, d in enumerate(fixed))
+    want = _shape_text(shown)
+    if batch:
+        want = "(..., " + want[1:]
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a numeric array of shape {want}, "
+                        f"got {type(value).__name__}") from None
+    if arr.dtype == object or arr.dtype == bool or not (
+        np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
+    ):
+        raise TypeError(f"{name} must be a numeric array of shape {want}, "
+                        f"got {type(value).__name__} of dtype {arr.dtype}")
+    tail = arr.shape[arr.ndim - len(fixed):] if arr.ndim >= len(fixed) else None
+    ok = tail is not None and (batch or arr.ndim == len(fixed)) and all(
+        d is None or d == t for d, t in zip(fixed, tail, strict=True)
+    )
+    if not ok:
+        raise ValueError(f"{name} must have shape {want}, got shape {arr.shape}")
+    arr = arr.astype(np.float64, copy=False)
+    if finite and not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got NaN or inf")
+    return arr
 
 
 def readonly(arr, dtype=None) -> np.ndarray:

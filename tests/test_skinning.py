@@ -149,7 +149,7 @@ def test_posed_skeleton_and_skin(rigged):
     np.testing.assert_allclose(posed[sk.index("l_ankle"), :3, 3],
                                knee + [shin[0], -shin[2], shin[1]], atol=1e-12)
     np.testing.assert_allclose(posed[sk.index("r_ankle")], bind[sk.index("r_ankle")])
-    with pytest.raises(ValueError, match=r"rotations must have shape \(19, 3, 3\)"):
+    with pytest.raises(ValueError, match=r"rotations must have shape \(\.\.\., 19, 3, 3\)"):
         sk.posed(np.eye(3))
 
 
