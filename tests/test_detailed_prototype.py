@@ -1,4 +1,4 @@
-"""The detailed prototype's body: fingers, heel, face profile, closed random figures, arm span."""
+"""The detailed prototype's body: fingers, toes, heel, face profile, closed figures, arm span."""
 
 import numpy as np
 import pytest
@@ -44,6 +44,25 @@ def test_section_across_the_fingers_shows_four_loops(model, export_mesh, side):
     near_hand = [c for c in loops
                  if np.linalg.norm(c.mean(axis=0)[1:] - wrist[1:]) < 0.08]
     assert len(near_hand) == 4
+
+
+@pytest.mark.parametrize("side", ["l", "r"])
+def test_section_behind_the_toe_tips_shows_five_toes(model, export_mesh, side):
+    mesh, bodies = export_mesh
+    names = model.ball_names
+    big = bodies.centers[0, names.index(f"{side}_big_toe_tip")]
+    little = bodies.centers[0, names.index(f"{side}_little_toe")]
+    ankle = bodies.joints[0, model.segment_names.index(f"{side}_foot")]
+    # An upright plane along the line of the toe tips, 6 mm behind the big toe's tip ball.
+    along = (little - big) * np.array([1.0, 0.0, 1.0])
+    normal = np.array([along[2], 0.0, -along[0]]) / np.linalg.norm(along)
+    normal *= np.sign(normal[2])  # facing forwards
+    loops = _loops(mesh, big - 0.006 * normal, normal)
+    toes = [c for c in loops if np.linalg.norm(c.mean(axis=0)[[0, 2]] - ankle[[0, 2]]) < 0.25
+            and c[:, 1].max() < ankle[1]]
+    assert len(toes) == 5
+    widths = [np.ptp(c @ (along / np.linalg.norm(along))) for c in toes]
+    assert max(widths) == widths[int(np.argmin([np.abs(c[:, 0]).mean() for c in toes]))]
 
 
 def test_heel_is_behind_the_ankle_and_toes_ahead(model, export_mesh):

@@ -7,11 +7,12 @@ Run::
         --weak nose_tip=0.5,1.2 --weak chin=0.5,1.2
 
 ``posed.npz`` comes from ``base_mesh.py``. The balls of ``--segments`` move (centres and
-radii; rotations stay), those of ``--hold`` add their field but stay. A ``--weak`` ball
-gets that strength and its radii that factor before the fit, and more room (centre within
-15 mm, radii 0.4-2.5 times the seed, against 8 mm and 0.6-1.7); ``--shift NAME=dx,dy,dz``
-moves a ball's seed first (metres). The fit is least squares
-of the blended field (`humevo`'s kernel and blend graph, the prototype's own ``blend``) to
+radii; rotations stay), those of ``--hold`` add their field but stay, and so do the balls
+named in ``--keep`` (of a fitted segment: the toes, whose clefts a fit that knows no carving
+would fill). A ``--weak`` ball gets that strength and its radii that factor before the fit,
+and more room (centre within 15 mm, radii 0.4-2.5 times the seed, against 8 mm and
+0.6-1.7); ``--shift NAME=dx,dy,dz`` moves a ball's seed first (metres). The fit is least
+squares of the blended field (`humevo`'s kernel and blend graph, the prototype's own ``blend``) to
 the iso-level at points on the base mesh inside ``--box`` (y from, y to, largest |x|), with
 one-sided penalties just inside (the field above the level) and outside (below it), a small
 pull towards the seed, and every ball's bottom kept above y = 0; L-BFGS-B with the
@@ -125,7 +126,7 @@ def cliques_of(names, blend):
 class Region:
     """The balls of a fit, each with its mirror image where it has one."""
 
-    def __init__(self, doc, segments, hold, weak, shift=None):
+    def __init__(self, doc, segments, hold, weak, shift=None, keep=()):
         self.balls = []
         for m in doc["metaballs"]:
             if m["segment"] not in segments + hold:
@@ -134,7 +135,7 @@ class Region:
                      radii=np.array(m["radii"], float), R=euler(m.get("rotation_deg", [0, 0, 0])),
                      s=float(m.get("strength", 1.0)), group=m.get("group", m["segment"]),
                      sided=m["segment"] in SIDED, mirror=bool(m.get("mirror")),
-                     held=m["segment"] in hold, weak=m["name"] in weak)
+                     held=m["segment"] in hold or m["name"] in keep, weak=m["name"] in weak)
             if b["weak"]:
                 b["s"], factor = weak[m["name"]]
                 b["radii"] = b["radii"] * factor
@@ -220,9 +221,10 @@ class Region:
         return out
 
 
-def fit(doc, posed, segments, hold, weak, box, shift=None, rounds=(60, 60), seed=0):
-    """A copy of ``doc`` with the balls of ``segments`` fitted; the losses of the rounds."""
-    region = Region(doc, segments, hold, weak, shift)
+def fit(doc, posed, segments, hold, weak, box, shift=None, rounds=(60, 60), seed=0, keep=()):
+    """A copy of ``doc`` with the balls of ``segments`` fitted (but those named in
+    ``keep``); the losses of the rounds."""
+    region = Region(doc, segments, hold, weak, shift, keep)
     data = targets(posed, box, np.random.default_rng(seed))
     balls, nb = region.balls, len(region.balls)
     theta0 = np.concatenate([np.array([b["center"] for b in balls]).ravel(),
@@ -267,6 +269,7 @@ def main(argv=None):
     ap.add_argument("out", help="prototype JSON to write (any layout; see write_prototype.py)")
     ap.add_argument("--segments", required=True, help="comma-separated segments to fit")
     ap.add_argument("--hold", default="", help="comma-separated segments that add field only")
+    ap.add_argument("--keep", default="", help="comma-separated balls of those segments that stay")
     ap.add_argument("--box", nargs=3, type=float, required=True, metavar=("YLO", "YHI", "XMAX"))
     ap.add_argument("--weak", action="append", default=[], metavar="NAME=STRENGTH,SCALE")
     ap.add_argument("--shift", action="append", default=[], metavar="NAME=DX,DY,DZ")
@@ -281,7 +284,7 @@ def main(argv=None):
     posed = dict(np.load(args.posed))
     start = time.time()
     out, losses = fit(doc, posed, args.segments.split(","), [s for s in args.hold.split(",") if s],
-                      weak, args.box, shift)
+                      weak, args.box, shift, keep=[s for s in args.keep.split(",") if s])
     print(f"losses {', '.join(f'{v:.2f}' for v in losses)} ({time.time() - start:.0f} s)")
     with open(args.out, "w", encoding="utf-8") as f:
         json.dump(out, f, indent=1)
