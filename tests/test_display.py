@@ -29,6 +29,21 @@ def test_quantized_buffers_decode_to_the_mesh():
     assert b.nbytes == 9 * len(m.vertices) + 6 * len(m.faces)
 
 
+def test_figures_in_the_shared_box_share_one_placement():
+    # One step and one origin for every figure that fits the box: a new figure needs no
+    # placement of its own (its mesh's scale and position stay as they are).
+    a, b = humevo.mesh(humevo.random_genomes(2, rng=3), resolution=_display.LEVELS[2])
+    qa, qb = (quantize(m.vertices, m.faces, m.normals) for m in (a, b))
+    assert qa.scale == qb.scale == _display.BOX_HALF / 32767
+    assert qa.offset == qb.offset == (0.0, _display.BOX_CENTRE_Y, 0.0)
+    # arms out past the box (x beyond 1.3 m): a step of its own; it still decodes to itself
+    wide = a.vertices * [1.6, 1.0, 1.0]
+    q = quantize(wide, a.faces, a.normals)
+    assert q.scale > qa.scale and q.offset[1] != _display.BOX_CENTRE_Y
+    shift = (wide.min(0) + wide.max(0)) / 2 * [1, 0, 1]
+    np.testing.assert_allclose(q.vertices() + shift, wide, atol=q.scale)
+
+
 def test_large_meshes_keep_32_bit_indices_and_bad_input_is_named():
     grid = trimesh.creation.icosphere(subdivisions=7)  # 163,842 vertices
     assert len(grid.vertices) > 0xFFFF

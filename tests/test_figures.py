@@ -4,7 +4,7 @@ import asyncio
 
 import numpy as np
 import pytest
-from humevo.widgets import Evolver, _display, _three
+from humevo.widgets import Evolver, _display, _figures, _three
 from humevo.widgets._display import MeshPool
 from humevo.widgets._figures import FigureDisplay
 
@@ -17,12 +17,13 @@ def display():
     return FigureDisplay(view, pool=MeshPool(workers=0))
 
 
-def test_only_changed_figures_are_sent_and_progress_counts_them(display):
+def test_only_changed_figures_are_sent_and_progress_counts_them(display, monkeypatch):
     genomes = humevo.random_genomes(6, rng=1)
     calls = []
+    # the first figure at once, the rest in one burst when they all come within FLUSH_S
+    monkeypatch.setattr(_figures, "FLUSH_S", 1e9)
     sent = display.show(genomes, progress=lambda done, total: calls.append((done, total)))
-    # sent in waves of 1, 2, 4 (the last one short), the bar counting the figures
-    assert calls == [(0, 6), (1, 6), (3, 6), (6, 6)]
+    assert calls == [(0, 6), (1, 6), (6, 6)]
     assert sent == sum(display.view.figure_buffers(i).nbytes for i in range(6))
     changed = genomes.copy()
     changed[4, 0] = 1.0 - changed[4, 0]
@@ -32,6 +33,12 @@ def test_only_changed_figures_are_sent_and_progress_counts_them(display):
     assert calls == [(0, 1), (1, 1)]
     assert sent == display.view.figure_buffers(4).nbytes
     assert display.view.figure_buffers(1) is before
+    # figures further apart than FLUSH_S go in bursts of 1, 2, 4 (the last one short)
+    monkeypatch.setattr(_figures, "FLUSH_S", 0.0)
+    calls.clear()
+    display.show(humevo.random_genomes(6, rng=5),
+                 progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(0, 6), (1, 6), (3, 6), (6, 6)]
 
 
 def test_a_growing_view_fills_its_first_cells_before_it_makes_the_others(display):

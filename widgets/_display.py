@@ -5,8 +5,12 @@ size on screen (marching cubes with the field's gradient normals), instead of me
 preview resolution and decimating: the coarse grid costs a third of the meshing time and
 none of the decimation. The buffers are quantized for the wire and decoded on the GPU:
 
-* positions: int16 on a uniform per-figure step (the mesh's scale) about the figure's
-  bounding-box centre (the mesh's position), so 2 bytes per coordinate, 29 um steps;
+* positions: int16, 2 bytes per coordinate, about the figure's vertical axis. A figure
+  that fits the box :data:`BOX_HALF` metres about (0, :data:`BOX_CENTRE_Y`, 0) takes that
+  box's step (40 um) and centre, the same for every figure, so its mesh's placement (scale
+  and position) never changes and a new figure is its arrays alone: no placement message,
+  and none of the matrix the browser sends back for it. A larger figure (arms out in the
+  rest pose) takes a step of its own about its bounding-box centre;
 * normals: int8, ``normalized`` (the GPU maps -127..127 to -1..1; the shader normalizes);
 * indices: uint16 when the mesh has fewer than 65,536 vertices.
 
@@ -46,6 +50,11 @@ LEVELS: tuple[float, ...] = (0.02, 0.035, 0.04, 0.045)
 LEVEL_PIXELS: tuple[float, ...] = (200.0, 90.0, 55.0)
 
 _INT16 = 32767
+#: The shared quantization box (see the module docstring): 2.6 m on a side about the
+#: figure's vertical axis, from 5 cm below the feet to 2.55 m (random genomes reach
+#: 2.49 m tall; relaxed and a-pose arms span at most 2.2 m).
+BOX_CENTRE_Y = 1.25
+BOX_HALF = 1.3
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -120,7 +129,12 @@ def quantize(vertices, faces, normals, *, level: int = 0) -> FigureBuffers:
                          f"got shape {f.shape}")
     lo, hi = v.min(axis=0), v.max(axis=0)
     centre = (lo + hi) / 2
-    scale = max(float((hi - lo).max()) / (2 * _INT16), 1e-9)
+    boxed = centre.copy()
+    boxed[1] = BOX_CENTRE_Y
+    if np.abs(v - boxed).max() <= BOX_HALF:  # the shared box: the same placement for all
+        centre, scale = boxed, BOX_HALF / _INT16
+    else:
+        scale = max(float((hi - lo).max()) / (2 * _INT16), 1e-9)
     position = np.clip(np.rint((v - centre) / scale), -_INT16, _INT16).astype(np.int16)
     normal = np.clip(np.rint(n * 127.0), -127, 127).astype(np.int8)
     index = f.astype(np.uint16 if len(v) <= 0xFFFF else np.uint32).reshape(-1)

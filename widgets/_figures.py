@@ -9,6 +9,7 @@ turns a stream of editor slider values into re-meshes with at most one in flight
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -22,6 +23,9 @@ import scipy.sparse.csgraph  # noqa: F401
 import humevo
 
 from ._display import Coalescer, MeshPool, shared_pool
+
+#: Seconds between bursts of figures sent while a generation is meshed (after the first).
+FLUSH_S = 0.25
 
 
 def figure_width(genomes, model, pose) -> float:
@@ -157,15 +161,17 @@ class FigureDisplay:
         nbytes = 0
         stream = self.pool.buffers(self._genomes[todo], [levels[i] for i in todo],
                                    self.mesh_options)
-        # Sent in waves of 1, 2, 4, ... figures: the first appears at once, and the browser
-        # (which redraws the whole grid after each burst of changes) redraws log2(N)
-        # times per generation rather than N times.
-        wave, pending = 1, []
+        # The first figure is sent at once, the rest in bursts that double in size and
+        # come at most every FLUSH_S: the browser draws the whole grid again after each
+        # burst (on software WebGL a frame and a page composite, 60-200 ms of its CPU,
+        # taken from the meshing), so a generation costs a few frames, not one a figure.
+        wave, pending, flushed = 1, [], None
         for k, buffers in stream:
             pending.append((todo[k], buffers))
-            if len(pending) >= wave:
+            now = time.monotonic()
+            if flushed is None or (len(pending) >= wave and now - flushed >= FLUSH_S):
                 done += self._flush(pending, progress, count, done)
-                pending, wave = [], 2 * wave
+                pending, flushed, wave = [], now, 2 * wave
             nbytes += buffers.nbytes
         if pending:
             self._flush(pending, progress, count, done)

@@ -35,7 +35,6 @@ CLICK_MODES = ("select", "reject", "edit")
 _SETTING_NAMES = frozenset(f.name for f in dataclasses.fields(Settings))
 
 _CSS = """<style>
-.humevo-dim canvas { opacity: 0.35; transition: opacity 0.2s; }
 .humevo-taste { white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
 .humevo-evolver .jupyter-threejs { max-width: 100%; }
 .humevo-evolver .jupyter-threejs canvas { width: 100% !important; height: auto !important; }
@@ -323,11 +322,9 @@ class Evolver(_EvolverCallbacks, W.VBox):
             marks = (history[ahead].selected, history[ahead].rejected) if bred else ((), ())
         if current not in lineage(history, self._tip):
             self._tip = current
-        self.view.renderer.add_class("humevo-dim")
-        try:
-            self._show_population(marks)
-        finally:
-            self.view.renderer.remove_class("humevo-dim")
+        # No dimming while the figures are drawn: the progress bar counts them, and on
+        # software WebGL each frame of a fading canvas costs the page a full composite.
+        self._show_population(marks)
 
     @reported("message")
     def _on_pose_change(self, change) -> None:
