@@ -9,9 +9,11 @@ makehumancommunity/makehuman repository; Data Collection AB, J. Palmius and J. H
 released CC0). Only its ``body`` group is kept; its ``joint-*`` helper groups give the
 joint centres. The mesh is scaled to a stature of 1.75 m with the feet on y = 0, and its
 arms are turned about the shoulder, elbow and wrist from the mesh's A-pose to the paper's
-rest pose (arms along +-X, palms down) and lengthened by ``span_scale`` (1.09: the arm span
-is then about 1.03 statures). Writes ``P`` (posed vertices), ``F`` (quads), ``P0`` (the
-vertices before posing) and ``J_<name>`` (posed joint centres) to an ``.npz``.
+rest pose (arms along +-X, palms down), the upper arms and forearms lengthened by
+``span_scale`` (1.09) and the hands kept at their own length: the arm span is then about
+1.01 statures. (The fits made before ``hand_length.py`` lengthened the hands by 1.09 too,
+an arm span of 1.03.) Writes ``P`` (posed vertices), ``F`` (quads), ``P0`` (the vertices
+before posing) and ``J_<name>`` (posed joint centres) to an ``.npz``.
 """
 
 from __future__ import annotations
@@ -78,8 +80,9 @@ def _segment_distance(p, a, b):
     return np.linalg.norm(p - a - np.outer(t, ab), axis=1)
 
 
-def rest_pose(verts, joints, span_scale=1.09):
-    """Arms along +-X, palms down, lengthened by ``span_scale``; the rest stays.
+def rest_pose(verts, joints, span_scale=1.09, hand_scale=1.0):
+    """Arms along +-X, palms down, upper arms and forearms lengthened by ``span_scale``
+    and hands by ``hand_scale``; the rest stays.
 
     Returns
     -------
@@ -114,16 +117,17 @@ def rest_pose(verts, joints, span_scale=1.09):
         w_hand = _smooth((((verts - wr) @ hand) / (hand @ hand) + 0.05) / 0.1)
         weights = (w_arm * (1 - w_fore), w_arm * w_fore * (1 - w_hand), w_arm * w_fore * w_hand)
         moved = (1 - w_arm)[:, None] * verts
-        for w, (rot, at, to) in zip(weights, ((r_upper, sh, sh), (r_fore, el, el2),
-                                              (r_hand, wr, wr2)), strict=True):
+        for w, (rot, at, to, k) in zip(weights, ((r_upper, sh, sh, span_scale),
+                                                 (r_fore, el, el2, span_scale),
+                                                 (r_hand, wr, wr2, hand_scale)), strict=True):
             local = (verts - at) @ rot.T
-            local[:, 0] *= span_scale
+            local[:, 0] *= k
             moved += w[:, None] * (local + to)
         verts = np.where(arm[:, None], moved, verts)
         for name in joints:
             if name.startswith((f"{side}-finger", f"{side}-hand")):
                 local = (joints[name] - wr) @ r_hand.T
-                local[0] *= span_scale
+                local[0] *= hand_scale
                 out[name] = local + wr2
         out[f"{side}-elbow"], out[f"{side}-hand"] = el2, wr2
     return verts, out
