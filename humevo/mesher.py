@@ -15,7 +15,16 @@ from .model import Model, resolve_model
 from .poses import pose_quaternions
 from .skinning import Skeleton, skin
 from .skinning import rig as _rig
-from .topology import clear_specks, drop_specks, is_sphere, separated_field, thin_boxes
+from .topology import (
+    clear_specks,
+    cut_handles,
+    drop_specks,
+    handle_boxes,
+    is_sphere,
+    pieces,
+    separated_field,
+    thin_boxes,
+)
 from .validation import check_array
 
 #: Named voxel sizes in metres.
@@ -200,6 +209,15 @@ def mesh_field(field: np.ndarray, grid: Grid, level: float, *, mirror: bool = Fa
         sample plane before X = 0 (``grid_for(..., half=True)``): mesh that half and
         join it to its mirror image along X = 0.
     """
+    verts, faces, normals = _march(field, grid, level, mirror)
+    if mirror:
+        verts, faces, normals = _join_mirror(verts, faces, normals)
+    return Mesh(vertices=verts, faces=faces, normals=normals)
+
+
+def _march(field: np.ndarray, grid: Grid, level: float, mirror: bool):
+    """Vertices (metres), faces and normals of `mesh_field`, of the half alone when
+    ``mirror``."""
     inside = field > level
     mask = crossing_mask(inside)
     if mirror:
@@ -216,9 +234,20 @@ def mesh_field(field: np.ndarray, grid: Grid, level: float, *, mirror: bool = Fa
     verts = ((verts + start) * grid.voxel).astype(np.float32)
     faces = faces.astype(np.uint32)
     normals = normals.astype(np.float32)
-    if mirror:
-        verts, faces, normals = _join_mirror(verts, faces, normals)
-    return Mesh(vertices=verts, faces=faces, normals=normals)
+    return verts, faces, normals
+
+
+def _one_sphere(verts: np.ndarray, faces: np.ndarray, mirror: bool) -> bool:
+    """Whether `_march`'s mesh (joined to its mirror image when ``mirror``) is one closed
+    piece of genus 0: Euler characteristic 2, and one piece. A half's pieces that do not
+    reach the mirror plane are doubled by the mirror, so the half must be one piece that
+    reaches it; counting on the half costs half as much."""
+    if not mirror:
+        return is_sphere(verts, faces) and pieces(faces, len(verts)) == 1
+    on_plane = int(np.count_nonzero(verts[:, 0] == 0.0))
+    # the whole: 2 V - (plane vertices, shared) vertices and 2 F faces
+    return on_plane > 0 and 2 * len(verts) - on_plane - len(faces) == 2 \
+        and pieces(faces, len(verts)) == 1
 
 
 def _join_mirror(verts, faces, normals):
@@ -282,16 +311,45 @@ def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: di
     Specks around its thin metaballs are set outside ``field`` (in place) before meshing;
     a mesh that is still not one sphere-like piece is meshed again with the groups that
     are not paired kept a sample apart (``parts``: the carved group fields that
-    `humevo.field.sample` gives), and its specks dropped.
+    `humevo.field.sample` gives), and its specks dropped; handles left then (a thumb
+    that touches the palm between samples) are cut where the thin metaballs are.
     """
     clear_specks(field, thin_boxes(bodies, i, grid), bodies.iso_level)
-    m = mesh_field(field, grid, bodies.iso_level, mirror=bodies.symmetric)
-    if is_sphere(m.vertices, m.faces):
-        return m
-    m = mesh_field(separated_field(bodies, field, parts), grid, bodies.iso_level,
-                   mirror=bodies.symmetric)
+    v, f, n = _march(field, grid, bodies.iso_level, bodies.symmetric)
+    if _one_sphere(v, f, bodies.symmetric):
+        return Mesh(*(_join_mirror(v, f, n) if bodies.symmetric else (v, f, n)))
+    mended = separated_field(bodies, field, parts)
+    m = mesh_field(mended, grid, bodies.iso_level, mirror=bodies.symmetric)
     v, f, n = drop_specks(m.vertices, m.faces, m.normals)
+    handles = (2 - (len(v) - len(f) // 2)) // 2
+    if handles > 0:
+        v, f, n = _cut_handles(bodies, i, grid, mended, parts, (v, f, n), handles)
     return Mesh(vertices=v, faces=f, normals=n)
+
+
+#: How far (samples) the boxes around thin metaballs are grown, in turn, to find the
+#: handles left: a thumb's loop can run through the palm beyond its own box.
+_GROW = (0, 3, 6)
+
+
+def _cut_handles(bodies, i, grid, mended, parts, mesh, handles):
+    """``mesh`` (of ``mended``) with its ``handles`` handles cut (see
+    `humevo.topology.cut_handles`): in the boxes around the thin metaballs, grown in
+    turn by `_GROW`, then in each blend group's box (``parts``: an elbow bone that
+    touches the forearm twice), until none is left."""
+    level, mirror = bodies.iso_level, bodies.symmetric
+    v, f, n = mesh
+    thin = thin_boxes(bodies, i, grid)
+    groups = [(lo, hi) for lo, hi, _ in parts.values()]
+    for boxes, grow in [(thin, g) for g in _GROW] + [(groups, 1)]:
+        found = handle_boxes(bodies, mended, boxes, grow, merge=boxes is thin)
+        if cut_handles(mended, found, level):
+            m = mesh_field(mended, grid, level, mirror=mirror)
+            v, f, n = drop_specks(m.vertices, m.faces, m.normals)
+            handles = (2 - (len(v) - len(f) // 2)) // 2
+        if handles <= 0:
+            break
+    return v, f, n
 
 
 def mesh(genomes, *, resolution="preview", model: Model | None = None, prototype=None,

@@ -7,11 +7,16 @@ samples, and marching cubes joins them into a handle; a fingertip thinner than a
 can leave a few inside samples cut off from the body, a speck. The mesher mends both.
 Before meshing, `clear_specks` sets outside the small pieces of inside samples around
 the thin metaballs (`thin_boxes`). If the mesh is still not one sphere-like piece (its
-Euler characteristic is not 2), every inside sample is labelled with the group whose
-carved field is largest there (`dominant_groups`), and wherever two neighbouring inside
-samples (among the 26 around each) belong to groups that are not paired, the weaker one
-is set just outside (`separate`); the figure is meshed again and its specks dropped
-(`drop_specks`). Only such figures pay for the labels and the second meshing.
+Euler characteristic is not 2, or it has more than one piece: a speck's +2 can hide a
+handle's -2), every inside sample is labelled with the group whose carved field is
+largest there (`dominant_groups`), and wherever two neighbouring inside samples (among
+the 26 around each) belong to groups that are not paired, the weaker one is set just
+outside (`separate`); the figure is meshed again and its specks dropped (`drop_specks`).
+Handles can also close within a group or between paired ones (a thumb's tip touching
+the palm between samples, an elbow bone touching the forearm twice): the boxes that hold
+them are found by the genus of the surface in each (`patch_topology`, `handle_boxes`),
+and in them single samples that open a handle without separating anything are set just
+outside (`cut_handles`). Only figures that need it pay for the labels and re-meshing.
 """
 
 from __future__ import annotations
@@ -190,3 +195,164 @@ def separated_field(bodies: Bodies, field: np.ndarray, parts: dict) -> np.ndarra
         far = _far_matrix(bodies.cliques)
         separate(out, dominant_groups(parts, field.shape), far, bodies.iso_level)
     return out
+
+
+def _surface(field: np.ndarray, level: float):
+    """Marching cubes' vertex count, faces and unique edges (``a * V + b``, ``a < b``) with
+    how many triangles share each; None where ``field`` has no surface."""
+    from skimage.measure import marching_cubes
+
+    if min(field.shape) < 2 or not (field.max() > level > field.min()):
+        return None
+    verts, faces, _, _ = marching_cubes(field, level=level)
+    if not len(faces):
+        return None
+    n = len(verts)
+    a, b = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+    key = np.minimum(a, b).astype(np.int64) * n + np.maximum(a, b)
+    edges, count = np.unique(key, return_counts=True)
+    return n, faces, edges, count
+
+
+def euler(field: np.ndarray, level: float) -> int:
+    """Euler characteristic ``V - E + F`` of the ``level`` surface that marching cubes
+    makes in ``field`` (a box cut out of a grid: open where it leaves the box); 0 where
+    there is none."""
+    s = _surface(field, level)
+    return 0 if s is None else s[0] - len(s[2]) + len(s[1])
+
+
+def patch_topology(field: np.ndarray, level: float) -> tuple[int, int, int]:
+    """Euler characteristic, pieces and boundary loops of the ``level`` surface that
+    marching cubes makes in ``field`` (a box cut out of a grid: the surface is open where
+    it leaves the box).
+
+    Returns
+    -------
+    euler, pieces, loops : int
+        ``V - E + F`` of the surface, its connected pieces, and the closed curves of its
+        boundary (edges on one triangle only); all 0 where there is no surface.
+    """
+    s = _surface(field, level)
+    if s is None:
+        return 0, 0, 0
+    n, faces, edges, count = s
+    rim = edges[count == 1]
+    loops = 0
+    if len(rim):
+        ends, inverse = np.unique(np.concatenate([rim // n, rim % n]), return_inverse=True)
+        loops = _components(inverse[:len(rim)], inverse[len(rim):], len(ends))
+    return n - len(edges) + len(faces), pieces(faces, n), loops
+
+
+def _components(a: np.ndarray, b: np.ndarray, n: int) -> int:
+    """Connected components of the graph on ``n`` nodes with edges ``a[k] - b[k]``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(n, n)).tocsr()
+    return connected_components(graph, directed=False)[0]
+
+
+def _merged(boxes: list) -> list:
+    """Boxes ``(lo, hi)``, those that overlap merged into their bounding box (arrays)."""
+    out = [[np.asarray(lo), np.asarray(hi)] for lo, hi in boxes]
+    k = 0
+    while k < len(out):
+        lo, hi = out[k]
+        for j in range(k + 1, len(out)):
+            if np.all(np.maximum(lo, out[j][0]) < np.minimum(hi, out[j][1])):
+                out[k] = [np.minimum(lo, out[j][0]), np.maximum(hi, out[j][1])]
+                del out[j]
+                break
+        else:
+            k += 1  # box k overlaps none after it (nor, merged, any before it)
+    return out
+
+
+def handle_boxes(bodies: Bodies, field: np.ndarray, boxes, grow: int = 0, *,
+                 merge: bool = True) -> list:
+    """Of sample ``boxes`` (``(lo, hi)``), grown by ``grow`` samples and (with ``merge``)
+    those that then overlap merged, the ones in which a figure's sampled ``field`` has handles, as
+    ``(lo, hi, genus)``: the genus of the surface in a box is ``(2 pieces - boundary
+    loops - Euler characteristic) / 2``."""
+    top, start = np.array(field.shape), _start(bodies)
+    grown = [(np.maximum(np.asarray(lo) - grow, start), np.minimum(np.asarray(hi) + grow, top))
+             for lo, hi in boxes]
+    out = []
+    for lo, hi in _merged(grown) if merge else grown:
+        euler_, n, loops = patch_topology(
+            field[tuple(slice(lo[a], hi[a]) for a in range(3))], bodies.iso_level)
+        genus = (2 * n - loops - euler_) // 2
+        if genus > 0:
+            out.append((lo.tolist(), hi.tolist(), genus))
+    return out
+
+
+def _start(bodies: Bodies) -> np.ndarray:
+    """The first sample of a box in a figure's grid: a half grid's mirror plane (sample
+    plane 1) bounds its boxes, as the cells before it are not meshed."""
+    return np.array([1 if bodies.symmetric else 0, 0, 0])
+
+
+def cut_handles(field: np.ndarray, boxes, level: float, keeps=None) -> int:
+    """Set just outside, in place, inside samples of ``field`` that open the handles of
+    its surface in ``boxes`` (``(lo, hi, genus)``, as `handle_boxes` gives them: at most
+    ``genus`` cuts a box); returns how many were cut.
+
+    In each box the inside samples on the surface (with an outside sample among their 26
+    neighbours) are tried weakest first. A sample is cut only if cutting it raises the
+    Euler characteristic of the surface by 2 (told from the eight cells around it, the
+    only ones whose triangles change) while the surface keeps its pieces: so the cut
+    opens a handle and separates nothing. By default the surface in the box must keep its
+    pieces and boundary loops (so the handle lies in the box); ``keeps(view)``, given the
+    box's view of ``field`` after a cut, decides instead.
+    """
+    low = np.float32(level * (1.0 - GAP))
+    cut = 0
+    for lo, hi, genus in boxes:
+        view = field[tuple(slice(lo[a], hi[a]) for a in range(3))]
+        if min(view.shape) < 3:
+            continue
+        inside = view > level
+        shape = tuple(n - 2 for n in view.shape)
+        rim = np.zeros(shape, bool)
+        for a, b, c in _OFFSETS:
+            for s in (1, -1):
+                rim |= ~inside[1 + s * a:1 + s * a + shape[0], 1 + s * b:1 + s * b + shape[1],
+                               1 + s * c:1 + s * c + shape[2]]
+        at = np.argwhere(inside[1:-1, 1:-1, 1:-1] & rim) + 1
+        at = at[np.argsort(view[tuple(at.T)], kind="stable")].tolist()
+        if keeps is None:
+            before = patch_topology(view, level)[1:]
+            keep = lambda v, before=before: patch_topology(v, level)[1:] == before  # noqa: E731
+        else:
+            keep = keeps
+        opened = 0
+        for x, y, z in at:
+            near = view[x - 1:x + 2, y - 1:y + 2, z - 1:z + 2]
+            was, old = euler(near, level), view[x, y, z]
+            view[x, y, z] = low
+            if euler(near, level) == was + 2 and keep(view):
+                opened += 1
+                if opened >= genus:
+                    break
+            else:
+                view[x, y, z] = old
+        cut += opened
+    return cut
+
+
+def pieces(faces: np.ndarray, n: int) -> int:
+    """How many connected pieces a triangle mesh of ``n`` vertices has."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    # a graph of triangles and vertices, each triangle's row its three corners: compressed
+    # rows as they come, with no sort (and float64 data, which csgraph would convert to)
+    m = len(faces)
+    indptr = np.full(m + n + 1, 3 * m, np.int32)
+    indptr[:m + 1] = np.arange(0, 3 * m + 1, 3, dtype=np.int32)
+    indices = faces.ravel().astype(np.int32) + np.int32(m)
+    graph = csr_matrix((np.ones(3 * m), indices, indptr), shape=(m + n, m + n))
+    return connected_components(graph, directed=True, connection="weak")[0]

@@ -65,3 +65,57 @@ def test_the_mesher_mends_detailed_figures_that_sampling_would_break():
         assert tm.is_watertight and tm.euler_number == 2
         assert len(tm.split(only_watertight=False)) == 1
     assert broken >= 2  # fingertips thinner than a preview voxel, fingers closer than one
+
+
+def ring(shape=(16, 16, 16), major=4.5, minor=1.6):
+    """A solid torus about the Z axis, a field larger inside (level 1 on its surface)."""
+    x, y, z = np.meshgrid(*[np.arange(n) - (n - 1) / 2 for n in shape], indexing="ij")
+    d = np.hypot(np.hypot(x, y) - major, z)
+    return (2.0 - d / minor).astype(np.float32)
+
+
+def test_patch_topology_counts_a_ring_and_its_cut_open_half():
+    field = ring()
+    assert topology.patch_topology(field, 1.0) == (0, 1, 0)  # a torus: closed, genus 1
+    # half of it, cut by the box: a tube open at both ends, Euler 0 with two boundary loops
+    assert topology.patch_topology(field[:8], 1.0) == (0, 1, 2)
+    assert topology.patch_topology(np.zeros((4, 4, 4), np.float32), 1.0) == (0, 0, 0)
+
+
+def test_cut_handles_opens_a_ring_at_its_weakest_sample_and_leaves_a_ball_alone():
+    field = np.zeros((9, 9, 5), np.float32)
+    field[2:7, 2:7, 2] = 2.0
+    field[3:6, 3:6, 2] = 0.0  # a square ring one sample thick: a handle
+    field[6, 4, 2] = 1.5  # its weakest sample
+    before = field.copy()
+    assert topology.patch_topology(field, 1.0) == (0, 1, 0)
+    assert topology.cut_handles(field, [([0, 0, 0], list(field.shape), 1)], 1.0) == 1
+    changed = np.argwhere(field != before)
+    assert changed.tolist() == [[6, 4, 2]] and 0.9 < field[6, 4, 2] < 1.0
+    assert topology.patch_topology(field, 1.0) == (2, 1, 0)  # one sphere-like piece
+    # a thick ring is not opened by one sample: nothing is cut
+    thick = ring()
+    assert topology.cut_handles(thick, [([0, 0, 0], list(thick.shape), 1)], 1.0) == 0
+    assert np.array_equal(thick, ring())
+    # a ball has no handle to open: nothing is cut, even when asked for one
+    x, y, z = np.meshgrid(*[np.arange(12) - 5.5] * 3, indexing="ij")
+    ball = (5.0 - np.sqrt(x * x + y * y + z * z)).astype(np.float32)
+    kept = ball.copy()
+    assert topology.cut_handles(ball, [([0, 0, 0], [12, 12, 12], 1)], 1.0) == 0
+    assert np.array_equal(ball, kept)
+
+
+#: Random detailed figures (seed, how many) of which, at preview, the blend graph's
+#: separation alone left some with a handle in a hand (a thumb that touches the palm
+#: between samples) or with a handle and a speck that cancel in the Euler number.
+HANDLE_CASES = {"rest": (2, 25), "a-pose": (5, 25), "relaxed": (5, 12)}
+
+
+def test_random_detailed_figures_are_one_closed_genus_0_piece_in_every_pose():
+    model = humevo.load_model("detailed")
+    for pose, (seed, n) in HANDLE_CASES.items():
+        meshes = humevo.mesh(humevo.random_genomes(n, rng=seed), model=model, pose=pose)
+        for k, m in enumerate(meshes):
+            tm = m.to_trimesh()
+            assert tm.is_watertight, (pose, k)
+            assert (tm.euler_number, len(tm.split(only_watertight=False))) == (2, 1), (pose, k)
