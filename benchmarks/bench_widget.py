@@ -10,7 +10,9 @@ sizes, and the page logs every ``bufferData`` upload with its size and frame. No
 inferred from the picture standing still, so a slow kernel cannot make a run look fast.
 The arrays include the lighter index small figures spin with, and so do the geometry bytes
 per figure. First figures visible is timed in the page, from the cell's start to the
-first frame in which figures cover 2% of the canvas.
+first frame in which figures cover 2% of the canvas. The spin frame rate counts the frames
+requestAnimationFrame saw drawn between two reads of the canvas (nothing read back in
+between); the distinct frames per second read the canvas back every frame.
 
     python benchmarks/bench_widget.py [--sizes 16 48 96] [--clicks 15] [--generations 3]
 """
@@ -237,8 +239,23 @@ print(sum(c.buffers.nbytes + (c.spin_geometry.index.array.nbytes
           for c in _cells) / len(_cells))
 """
 
+#: Frames drawn per second while spinning, timed by requestAnimationFrame: the frames
+#: counted (canvas clears) between two reads of the canvas, the last of which waits until
+#: every one of them has been drawn; nothing is read back in between (a read back each
+#: frame makes the browser finish each frame before it starts the next).
 FPS_JS = """async (seconds) => {
-  const start = performance.now(), clears = window.__humevo.counts.clears;
+  const h = window.__humevo;
+  await h.frame(); h.snapshot(8, 8);
+  const start = performance.now(), clears = h.counts.clears;
+  while (performance.now() - start < seconds * 1000) await h.frame();
+  const frames = h.counts.clears - clears;
+  h.snapshot(8, 8);
+  return frames / ((performance.now() - start) / 1000);
+}"""
+
+#: Frames per second that differ from the one before, read back every frame.
+DISTINCT_JS = """async (seconds) => {
+  const start = performance.now();
   let distinct = 0, prev = null;
   while (performance.now() - start < seconds * 1000) {
     await window.__humevo.frame();
@@ -247,8 +264,7 @@ FPS_JS = """async (seconds) => {
     if (h !== prev) distinct += 1;
     prev = h;
   }
-  const dt = (performance.now() - start) / 1000;
-  return {render_fps: (window.__humevo.counts.clears - clears) / dt, distinct_fps: distinct / dt};
+  return distinct / ((performance.now() - start) / 1000);
 }"""
 
 
@@ -402,12 +418,18 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path) -> 
             edit_ms = _live_edit(page, 5)
             time.sleep(2.0)
 
-            page.locator(".widget-play button").first.click()
+            timer = page.locator(".widget-play button")  # older versions: a Play timer
+            if timer.count():
+                timer.first.click()
+            else:
+                page.get_by_role("button", name="Spin").click()
             time.sleep(1.5)
-            fps = page.evaluate(FPS_JS, 5)
+            fps = {"render_fps": page.evaluate(FPS_JS, 4),
+                   "distinct_fps": page.evaluate(DISTINCT_JS, 4)}
             page.locator(".jupyter-threejs canvas").first.screenshot(
                 path=str(shots / f"bench-{size}-spinning.png"))
-            L.kernel_exec(page, "evo.play.playing = False")
+            L.kernel_exec(page, "evo.play.playing = False" if timer.count()
+                          else "evo.play.value = False")
             kernel = json.loads(L.kernel_exec(page, KERNEL_PY, timeout=300))
         finally:
             browser.close()

@@ -294,8 +294,8 @@ def test_unchanged_figures_are_not_resent(evo):
 
 
 def test_rotation_is_linked_in_the_browser(evo):
-    links = [evo._play_link] + evo.view._time_links
-    assert all(type(link).__name__ == "Link" for link in links)
+    links = evo.view._time_links
+    assert links and all(type(link).__name__ == "Link" for link in links)
     assert evo.view._time_links[0].target == (evo.view.action, "time")
     clip = evo.view.action.clip
     assert {t.name for t in clip.tracks} == {f"cell{i}.quaternion" for i in range(6)}
@@ -303,6 +303,24 @@ def test_rotation_is_linked_in_the_browser(evo):
     np.testing.assert_allclose(q[0], [0, 0, 0, 1], atol=1e-7)  # frame 1: 0 degrees
     np.testing.assert_allclose(q[1], [0, np.sin(np.pi / 4), 0, np.cos(np.pi / 4)], atol=1e-6)
     np.testing.assert_allclose(abs(q[2, 1]), 1.0, atol=1e-6)  # frame 31: 180 degrees
+
+
+def test_spin_runs_on_the_browser_clock_and_stops_where_it_is(evo):
+    action = evo.view.action
+    assert action.timeScale == 0.0 and not evo.view.spinning
+    evo.play.value = True  # the Spin button
+    assert action.timeScale == _three.SPIN_FPS and evo.view.spinning_on_clock
+    assert evo.view.spinning and evo.view._playing  # the lighter figures, the render loop on
+    evo.settings_panel.population_input.value = 9
+    evo.new_population()  # more cells: a new action, still spinning
+    assert evo.view.action is not action and evo.view.action.timeScale == _three.SPIN_FPS
+    evo.view._pause_when_idle()  # a spin on the clock never pauses for want of frames
+    assert evo.view.spinning and evo.view._playing
+    evo.play.value = False
+    assert evo.view.action.timeScale == 0.0 and not evo.view.spinning_on_clock
+    evo.view._frame_changed_at -= 10  # once still for IDLE_S, the render loop pauses
+    evo.view._pause_when_idle()
+    assert not evo.view.spinning and not evo.view._playing
 
 
 def test_run_given_is_used():

@@ -10,6 +10,9 @@ import numpy as np
 #: Frames per revolution: the paper's Y-rotation expression ``($F - 1) * 6`` degrees.
 FRAMES = 60
 DEGREES_PER_FRAME = 360.0 / FRAMES
+#: Frames per second of the spin (one turn in FRAMES / SPIN_FPS = 2.4 s), counted by the
+#: browser's animation clock.
+SPIN_FPS = 25.0
 
 #: Cell size of the grid in metres: figures are ~1.75 m tall and ~1.8 m across the arms.
 #: The view widens cells to the widest figure shown plus `CELL_GAP`, so arms never overlap.

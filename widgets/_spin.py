@@ -1,4 +1,11 @@
-"""Spin of the population view: the browser-side rotation, linked to a frame slider."""
+"""Spin of the population view: the browser-side rotation, linked to a frame slider.
+
+Spinning runs on the browser's animation clock (the action's ``timeScale``): no message
+passes per frame. Stepping a slider from a timer instead sent each step to the kernel
+three times (timer, slider, action), and on software WebGL every kernel message costs the
+page a composite for the kernel's busy/idle status: 16 figures spun at 7.7 frames/s that
+way and at 17 on the clock alone.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +16,7 @@ import pythreejs as p3
 from ipywidgets import jslink
 
 from ._coalesce import _running_loop
-from ._layout import FRAMES, IDLE_S, spin_quaternions
+from ._layout import FRAMES, IDLE_S, SPIN_FPS, spin_quaternions
 
 
 class _SpinMixin:
@@ -24,6 +31,28 @@ class _SpinMixin:
         if self.action is not None:
             self._time_links.append(jslink((source, "value"), (self.action, "time")))
         source.observe(self._on_frame_change, names=["value"])
+
+    def spin(self, on: bool = True) -> None:
+        """Turn every figure continuously (``on``) or stop where the browser has them.
+
+        The browser's animation clock advances the rotation; the kernel only starts and
+        stops it. Moving a frame slider afterwards turns the figures to its frame again.
+        """
+        self._spin_on = bool(on)
+        if self.action is None:
+            return
+        self.action.timeScale = SPIN_FPS if self._spin_on else 0.0
+        if self._spin_on:
+            if not self._playing:
+                self.start_animation()
+        else:  # still: the render loop pauses once idle
+            self._frame_changed_at = time.monotonic()
+            self._schedule_idle_check(IDLE_S)
+
+    @property
+    def spinning_on_clock(self) -> bool:
+        """The figures turn on the browser's clock (:meth:`spin`)."""
+        return self._spin_on
 
     def _on_frame_change(self, change) -> None:
         # The browser applies frames itself; the kernel only starts its render loop when
@@ -47,7 +76,7 @@ class _SpinMixin:
         still = time.monotonic() - self._frame_changed_at
         if still < IDLE_S:
             self._schedule_idle_check(IDLE_S - still)
-        elif self._playing and self.action is not None:
+        elif self._playing and self.action is not None and not self.spinning_on_clock:
             self.action.pause()
             self._playing = False
             self.set_spinning(False)
@@ -104,7 +133,8 @@ class _SpinMixin:
         self._mixer = p3.AnimationMixer(self._mixer_root)
         start = float(self._time_sources[0].value) if self._time_sources else 1.0
         self.action = p3.AnimationAction(
-            self._mixer, clip, self.root, timeScale=0.0, time=start, clampWhenFinished=True
+            self._mixer, clip, self.root, timeScale=SPIN_FPS if self.spinning_on_clock else 0.0,
+            time=start, clampWhenFinished=True
         )
         for source in self._time_sources:
             self._time_links.append(jslink((source, "value"), (self.action, "time")))

@@ -66,6 +66,7 @@ from ._layout import (  # noqa: F401 - names that lived here, imported back
     ROTATE_SPEED,
     ROW_CELLS,
     SETTLE_S,
+    SPIN_FPS,
     ZOOM_SPEED,
     GridLayout,
     _rotation,
@@ -195,6 +196,7 @@ class PopulationView(_CameraMixin, _SpinMixin):
         self._time_links: list = []
         self._time_sources: list = []
         self._playing = False
+        self._spin_on = False  # turning on the browser's clock (see _spin)
         self._frame_changed_at = -math.inf
         self._idle_handle = None
         self.layout: GridLayout | None = None

@@ -153,10 +153,12 @@ class Evolver(_EvolverCallbacks, W.VBox):
         self.frame = W.IntSlider(value=1, min=1, max=FRAMES, description="Rotate",
                                  readout=False, continuous_update=True,
                                  layout=W.Layout(width="420px"))
-        self.play = W.Play(value=1, min=1, max=FRAMES, step=1, interval=40, repeat=True,
-                           description="Spin", show_repeat=False)
-        # Both links live in the browser: spinning never waits on the kernel.
-        self._play_link = W.jslink((self.play, "value"), (self.frame, "value"))
+        # Spinning runs on the browser's clock (no message a frame); the slider turns the
+        # figures to one frame, through a link in the browser.
+        self.play = W.ToggleButton(value=False, description="Spin", icon="refresh",
+                                   tooltip="Turn every figure round and round",
+                                   layout=W.Layout(width="90px"))
+        self.play.observe(lambda change: self.view.spin(change["new"]), names=["value"])
         self.view.link_frame(self.frame)
         self.reset_view_button = W.Button(description="Reset view", icon="home",
                                           tooltip="Show the whole population again")

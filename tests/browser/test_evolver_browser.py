@@ -1,6 +1,6 @@
 """The quickstart notebook in JupyterLab in headless Chromium: the tour a newcomer takes.
 
-Draw, click (select: an outline keeps the shading), rotate, edit, save from the editor,
+Draw, click (select: an outline keeps the shading), rotate, spin, edit, save from the editor,
 breed, go back and forward, orbit; the browser console stays free of errors throughout.
 The tests run in file order on one page, each continuing from the one before.
 """
@@ -200,6 +200,30 @@ def test_rotation_slider_changes_the_picture(session):
     _until(page, "print(evo.view._playing, evo.view.action.paused)", "False True",
            "the render loop did not pause when idle", timeout=15)
     _py(page, "evo.frame.value = 1")
+    time.sleep(1.0)
+
+
+def test_spin_turns_the_figures_in_the_browser_alone(session):
+    page = session
+    page.get_by_role("button", name="Spin").click()
+    _until(page, "print(evo.view.spinning_on_clock)", "True", "Spin did not start")
+    first = L.snapshot(page)
+    time.sleep(0.5)
+    frames = page.evaluate("""async () => { const h = window.__humevo, c = h.counts.clears;
+      for (let i = 0; i < 10; i++) await h.frame(); return h.counts.clears - c; }""")
+    later = L.snapshot(page)
+    _canvas_shot(page, "03-spinning.png")
+    moved = np.abs(later.astype(int) - first.astype(int)).sum(-1).__gt__(40).mean()
+    assert frames >= 5 and moved > 0.005, f"{frames} frames, {moved:.4f} of pixels moved"
+    # the browser's clock turns them: the frame slider (and with it the kernel) never moves
+    assert _py(page, "print(evo.frame.value)") == "1"
+    page.get_by_role("button", name="Spin").click()
+    _until(page, "print(evo.view._playing, evo.view.action.paused)", "False True",
+           "the render loop did not pause after Spin was stopped", timeout=15)
+    still = L.snapshot(page)
+    time.sleep(0.5)
+    assert np.array_equal(L.snapshot(page), still), "the figures kept turning after Spin"
+    _py(page, "evo.frame.value = 2; evo.frame.value = 1")  # back to the slider's frame
     time.sleep(1.0)
 
 
