@@ -425,6 +425,11 @@ def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     # the lighter surface stays within a cluster of the full one
     kept = far.vertices()[np.unique(faces)]
     assert np.linalg.norm(kept, axis=1).min() > 0.9 - _cell.SPIN_CLUSTER
+    # buffers quantized at that level (in the pool's workers) carry it; finer ones do not
+    made = _cell.quantize(sphere.vertices, sphere.faces, sphere.vertex_normals,
+                          level=_cell.SPIN_LEVEL)
+    np.testing.assert_array_equal(made.spin, light)
+    assert near.spin is None
 
     view = _three.PopulationView(width=400, height=300)
     view.set_figures([near, far])
@@ -466,7 +471,9 @@ def test_guidance_slider_steers_breeding_and_explains_taste():
 def test_a_pick_right_after_the_camera_moved_is_a_drag_not_a_click(monkeypatch):
     evo = Evolver(population=6, seed=2)
     now = [1000.0]
-    monkeypatch.setattr(_three.time, "monotonic", lambda: now[0])
+    from humevo.widgets import _marks  # where picks are told from drags
+
+    monkeypatch.setattr(_marks.time, "monotonic", lambda: now[0])
     x, y, z = evo.view.camera.position
     evo.view.camera.position = (x + 0.5, y, z)  # as the browser reports an orbit drag
     evo.view.pick(3)

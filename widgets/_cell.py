@@ -9,7 +9,7 @@ import pythreejs as p3
 from pythreejs.traits import Euler, Matrix4, Vector3, Vector4
 from traitlets import CInt, List
 
-from ._display import FigureBuffers, quantize
+from ._buffers import SPIN_CLUSTER, SPIN_LEVEL, FigureBuffers, quantize, spin_index  # noqa: F401
 
 STATES = ("normal", "selected", "rejected", "editing")
 #: Body colour per state: the body keeps its skin shading when selected; a rejected one
@@ -45,36 +45,6 @@ LABEL_COLOR = "#30343b"
 EDITED_LABEL_COLOR = "#1f5fd0"
 
 
-
-
-#: While the population spins, figures meshed at level `SPIN_LEVEL` or coarser (small on
-#: screen) are drawn from a lighter index over the same vertices: software WebGL pays per
-#: triangle, and a spinning grid of 96 is triangle-bound. Vertices closer than
-#: `SPIN_CLUSTER` metres (about 2 px for a figure 50 px tall) merge into one of them, which
-#: keeps about 28% of the triangles; still, every figure is drawn in full again.
-SPIN_LEVEL = 2
-SPIN_CLUSTER = 0.07
-
-
-def spin_index(buffers: FigureBuffers, size: float = SPIN_CLUSTER) -> np.ndarray:
-    """A lighter triangle index over the same vertices (vertex clustering).
-
-    Vertices in one ``size``-metre cube of a grid become the first of them; triangles
-    that collapse, and repeated ones, are dropped. The index keeps the dtype of
-    ``buffers.index`` and refers only to existing vertices, so it draws from the
-    figure's own position and normal buffers (no bytes but the index).
-    """
-    step = max(1, int(round(size / buffers.scale)))
-    q = (buffers.position.astype(np.int64) + 32767) // step
-    n = 65535 // step + 1
-    _, first, inverse = np.unique((q[:, 0] * n + q[:, 1]) * n + q[:, 2], return_index=True,
-                                  return_inverse=True)
-    f = first[inverse.ravel()][buffers.index.reshape(-1, 3).astype(np.int64)]
-    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
-    m = len(buffers.position)
-    s = np.sort(f, axis=1)
-    _, keep = np.unique((s[:, 0] * m + s[:, 1]) * m + s[:, 2], return_index=True)
-    return f[np.sort(keep)].astype(buffers.index.dtype).ravel()
 
 
 def _set_array(attribute, array):
@@ -290,7 +260,9 @@ class _Cell:
     def set_buffers(self, buffers: FigureBuffers) -> None:
         attributes = self.geometry.attributes
         old = _EMPTY if self.buffers is None else self.buffers
-        light = spin_index(buffers) if buffers.level >= SPIN_LEVEL else None
+        light = buffers.spin
+        if light is None and buffers.level >= SPIN_LEVEL:  # made elsewhere than quantize
+            light = spin_index(buffers)
 
         def vertices():
             attributes["position"].array = buffers.position

@@ -3,16 +3,8 @@
 The view draws each figure from a mesh marched directly on a grid coarse enough for its
 size on screen (marching cubes with the field's gradient normals), instead of meshing at
 preview resolution and decimating: the coarse grid costs a third of the meshing time and
-none of the decimation. The buffers are quantized for the wire and decoded on the GPU:
-
-* positions: int16, 2 bytes per coordinate, about the figure's vertical axis. A figure
-  that fits the box :data:`BOX_HALF` metres about (0, :data:`BOX_CENTRE_Y`, 0) takes that
-  box's step (40 um) and centre, the same for every figure, so its mesh's placement (scale
-  and position) never changes and a new figure is its arrays alone: no placement message,
-  and none of the matrix the browser sends back for it. A larger figure (arms out in the
-  rest pose) takes a step of its own about its bounding-box centre;
-* normals: int8, ``normalized`` (the GPU maps -127..127 to -1..1; the shader normalizes);
-* indices: uint16 when the mesh has fewer than 65,536 vertices.
+none of the decimation. The buffers are quantized for the wire and decoded on the GPU
+(``_buffers``).
 
 Meshing runs in a warm process pool (:class:`MeshPool`) that works inside a Jupyter
 kernel: 'forkserver' (or 'spawn') workers, started once, import humevo once, one per core.
@@ -31,12 +23,20 @@ import threading
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
 
 import numpy as np
 
 import humevo
 
+from ._buffers import (  # noqa: F401 - names that lived here
+    BOX_CENTRE_Y,
+    BOX_HALF,
+    SPIN_CLUSTER,
+    SPIN_LEVEL,
+    FigureBuffers,
+    quantize,
+    spin_index,
+)
 from ._coalesce import Coalescer, _running_loop  # noqa: F401 - names that lived here
 
 #: Voxel size in metres of each level of detail, finest first. A figure in a grid of
@@ -48,100 +48,6 @@ from ._coalesce import Coalescer, _running_loop  # noqa: F401 - names that lived
 LEVELS: tuple[float, ...] = (0.02, 0.035, 0.04, 0.045)
 #: A figure at least ``LEVEL_PIXELS[k]`` CSS pixels tall gets level k (else the coarsest).
 LEVEL_PIXELS: tuple[float, ...] = (200.0, 90.0, 55.0)
-
-_INT16 = 32767
-#: The shared quantization box (see the module docstring): 2.6 m on a side about the
-#: figure's vertical axis, from 5 cm below the feet to 2.55 m (random genomes reach
-#: 2.49 m tall; relaxed and a-pose arms span at most 2.2 m).
-BOX_CENTRE_Y = 1.25
-BOX_HALF = 1.3
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class FigureBuffers:
-    """The quantized buffers of one figure, as the browser receives them.
-
-    Attributes
-    ----------
-    position : ndarray of shape (V, 3), int16
-        ``world = offset + scale * position`` (in the figure's cell frame).
-    normal : ndarray of shape (V, 3), int8
-        Unit normals times 127.
-    index : ndarray of shape (3 F,), uint16 or uint32
-    scale : float
-        Metres per position step.
-    offset : (x, y, z)
-        Figure-frame position of ``position == 0`` with the figure's vertical axis
-        (bounding-box centre in x and z) at x = z = 0.
-    level : int
-        Level of detail the mesh was made at (index into :data:`LEVELS`).
-    """
-
-    position: np.ndarray
-    normal: np.ndarray
-    index: np.ndarray
-    scale: float
-    offset: tuple[float, float, float]
-    level: int = 0
-
-    @property
-    def nbytes(self) -> int:
-        """Bytes of the three binary buffers."""
-        return int(self.position.nbytes + self.normal.nbytes + self.index.nbytes)
-
-    def vertices(self) -> np.ndarray:
-        """Decoded vertex positions, (V, 3) float32, as the GPU computes them."""
-        return (np.asarray(self.offset, np.float32)
-                + np.float32(self.scale) * self.position.astype(np.float32))
-
-    def normals(self) -> np.ndarray:
-        """Decoded unit normals, (V, 3) float32."""
-        n = np.maximum(self.normal.astype(np.float32) / 127.0, -1.0)
-        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-
-
-def quantize(vertices, faces, normals, *, level: int = 0) -> FigureBuffers:
-    """Quantize one mesh for the wire (see the module docstring).
-
-    Parameters
-    ----------
-    vertices : array_like of shape (V, 3)
-        Metres, figure frame.
-    faces : array_like of shape (F, 3)
-        Vertex indices.
-    normals : array_like of shape (V, 3)
-        Unit vertex normals.
-    level : int
-        Recorded in the result.
-
-    Returns
-    -------
-    FigureBuffers
-    """
-    v = np.asarray(vertices, dtype=np.float64)
-    n = np.asarray(normals, dtype=np.float64)
-    f = np.asarray(faces)
-    if v.ndim != 2 or v.shape[1] != 3 or v.shape != n.shape or len(v) == 0:
-        raise ValueError(f"vertices and normals must both have shape (V, 3) with V >= 1, "
-                         f"got {v.shape} and {n.shape}")
-    if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
-        raise ValueError(f"faces must have shape (F, 3) and index existing vertices, "
-                         f"got shape {f.shape}")
-    lo, hi = v.min(axis=0), v.max(axis=0)
-    centre = (lo + hi) / 2
-    boxed = centre.copy()
-    boxed[1] = BOX_CENTRE_Y
-    if np.abs(v - boxed).max() <= BOX_HALF:  # the shared box: the same placement for all
-        centre, scale = boxed, BOX_HALF / _INT16
-    else:
-        scale = max(float((hi - lo).max()) / (2 * _INT16), 1e-9)
-    position = np.clip(np.rint((v - centre) / scale), -_INT16, _INT16).astype(np.int16)
-    normal = np.clip(np.rint(n * 127.0), -127, 127).astype(np.int8)
-    index = f.astype(np.uint16 if len(v) <= 0xFFFF else np.uint32).reshape(-1)
-    # The figure's vertical axis (bounding-box centre in x, z) sits on the cell's origin.
-    offset = (0.0, float(centre[1]), 0.0)
-    return FigureBuffers(position, normal, index, scale, offset, int(level))
-
 
 def level_for(pixel_height: float) -> int:
     """Level of detail for a figure drawn ``pixel_height`` CSS pixels tall."""
