@@ -40,7 +40,9 @@ FOOT = (
     ("third_toe", "toes_b", (0.243, 0.016, 0.170), (0.007, 0.010, 0.021), (12.0, 0.0, 0.0), None),
     ("fourth_toe", "toes_a", (0.258, 0.0145, 0.160), (0.0065, 0.0095, 0.018), (12.0, 0.0, 0.0),
      None),
-    ("little_toe", "toes_b", (0.273, 0.013, 0.150), (0.006, 0.009, 0.016), (12.0, -8.0, 0.0),
+    # the little toe reaches well back into the ball of the foot: shorter, it met the foot
+    # in two places at some grid phases (a handle under it at export)
+    ("little_toe", "toes_b", (0.273, 0.013, 0.147), (0.006, 0.009, 0.019), (12.0, -8.0, 0.0),
      None),
 )
 
