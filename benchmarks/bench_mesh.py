@@ -76,6 +76,7 @@ def main():
         "targets_ms": {"one_preview": 8, "population16_preview": 100, "one_export": 150,
                        "speedup_at_least": 100},
         "prototypes": prototypes(population, default),
+        "detailed_topology": topology_check(),
     }
     print(json.dumps(result, indent=1))
 
@@ -126,6 +127,29 @@ def prototypes(population, default) -> dict:
     out["paper_population16_preview_cpu_ms"] = {"blend_graph": graph_cpu,
                                                 "everything_blends": plain_cpu}
     out["paper_blend_graph_overhead_cpu"] = round(graph_cpu / plain_cpu - 1.0, 3)
+    return out
+
+
+def topology_check(n: int = 25, seed: int = 0) -> dict:
+    """``n`` random detailed figures a pose at preview, one at a time: how many are not one
+    closed genus-0 piece, and the median and largest time of one figure (the largest is a
+    figure the mesher had to mend: re-meshed with groups apart, handles cut)."""
+    model = humevo.load_model("detailed")
+    genomes = humevo.random_genomes(n, rng=seed)
+    humevo.mesh(genomes[0], model=model)  # warm caches and imports
+    out = {}
+    for pose in humevo.POSES:
+        times, bad = [], 0
+        for g in genomes:
+            start = time.perf_counter()
+            m = humevo.mesh(g, model=model, pose=pose)
+            times.append(time.perf_counter() - start)
+            tm = m.to_trimesh()
+            bad += not (tm.is_watertight and tm.euler_number == 2
+                        and len(tm.split(only_watertight=False)) == 1)
+        out[pose] = {"figures": n, "not_one_genus0_piece": bad,
+                     "median_ms": round(1000 * statistics.median(times), 2),
+                     "max_ms": round(1000 * max(times), 2)}
     return out
 
 

@@ -74,18 +74,21 @@ def sample(bodies: Bodies, i: int, grid: Grid, parts: dict | None = None) -> np.
         for b in np.flatnonzero(nonempty).tolist():
             add(b, field, (0, 0, 0), lo[b], hi[b])
         return field
-    groups = np.asarray(bodies.ball_group).tolist()
-    lo_l, hi_l = lo.tolist(), hi.tolist()
-    members: dict[int, list[int]] = {}
-    for b in np.flatnonzero(nonempty).tolist():
-        members.setdefault(groups[b], []).append(b)
     # Each group's balls summed in the group's box: g -> (lo, hi, field), boxes as lists.
+    balls = np.flatnonzero(nonempty)
+    group = np.asarray(bodies.ball_group)[balls]
+    order = np.argsort(group, kind="stable")  # each group's balls in the order given
+    balls, group = balls[order], group[order]
+    first = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+    glos = np.minimum.reduceat(lo[balls], first).tolist()
+    ghis = np.maximum.reduceat(hi[balls], first).tolist()
+    ends = np.r_[first[1:], len(balls)].tolist()
+    balls_l, lo_l, hi_l = balls.tolist(), lo.tolist(), hi.tolist()
     boxes: dict[int, tuple[list[int], list[int], np.ndarray]] = {}
-    for g, balls in members.items():
-        glo = [min(lo_l[b][a] for b in balls) for a in range(3)]
-        ghi = [max(hi_l[b][a] for b in balls) for a in range(3)]
+    for g, start, end, glo, ghi in zip(group[first].tolist(), first.tolist(), ends, glos, ghis,
+                                       strict=True):
         part = np.zeros((ghi[0] - glo[0], ghi[1] - glo[1], ghi[2] - glo[2]), dtype=np.float32)
-        for b in balls:
+        for b in balls_l[start:end]:
             add(b, part, glo, lo_l[b], hi_l[b])
         boxes[g] = (glo, ghi, part)
     boxes = _carve(boxes, bodies.cliques, _signed_groups(bodies))

@@ -21,6 +21,7 @@ from .topology import (
     drop_specks,
     handle_boxes,
     is_sphere,
+    merged,
     pieces,
     separated_field,
     thin_boxes,
@@ -314,7 +315,10 @@ def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: di
     `humevo.field.sample` gives), and its specks dropped; handles left then (a thumb
     that touches the palm between samples) are cut where the thin metaballs are.
     """
-    clear_specks(field, thin_boxes(bodies, i, grid), bodies.iso_level)
+    thin = thin_boxes(bodies, i, grid)
+    # a piece that reaches none of the faces of the merged boxes (a hand's, not only a
+    # finger's) is a piece of the whole grid as well: fewer boxes, and no speck missed
+    clear_specks(field, merged(thin), bodies.iso_level)
     v, f, n = _march(field, grid, bodies.iso_level, bodies.symmetric)
     if _one_sphere(v, f, bodies.symmetric):
         return Mesh(*(_join_mirror(v, f, n) if bodies.symmetric else (v, f, n)))
@@ -323,7 +327,7 @@ def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: di
     v, f, n = drop_specks(m.vertices, m.faces, m.normals)
     handles = (2 - (len(v) - len(f) // 2)) // 2
     if handles > 0:
-        v, f, n = _cut_handles(bodies, i, grid, mended, parts, (v, f, n), handles)
+        v, f, n = _cut_handles(bodies, mended, thin, parts, grid, (v, f, n), handles)
     return Mesh(vertices=v, faces=f, normals=n)
 
 
@@ -332,23 +336,26 @@ def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: di
 _GROW = (0, 3, 6)
 
 
-def _cut_handles(bodies, i, grid, mended, parts, mesh, handles):
+def _cut_handles(bodies, mended, thin, parts, grid, mesh, handles):
     """``mesh`` (of ``mended``) with its ``handles`` handles cut (see
-    `humevo.topology.cut_handles`): in the boxes around the thin metaballs, grown in
-    turn by `_GROW`, then in each blend group's box (``parts``: an elbow bone that
-    touches the forearm twice), until none is left."""
+    `humevo.topology.cut_handles`): in the boxes around the thin metaballs (``thin``,
+    as `humevo.topology.thin_boxes` gives them), grown in turn by `_GROW`, then in each
+    blend group's box (``parts``: an elbow bone that touches the forearm twice), until
+    none is left."""
     level, mirror = bodies.iso_level, bodies.symmetric
     v, f, n = mesh
-    thin = thin_boxes(bodies, i, grid)
     groups = [(lo, hi) for lo, hi, _ in parts.values()]
     for boxes, grow in [(thin, g) for g in _GROW] + [(groups, 1)]:
         found = handle_boxes(bodies, mended, boxes, grow, merge=boxes is thin)
-        if cut_handles(mended, found, level):
-            m = mesh_field(mended, grid, level, mirror=mirror)
-            v, f, n = drop_specks(m.vertices, m.faces, m.normals)
-            handles = (2 - (len(v) - len(f) // 2)) // 2
-        if handles <= 0:
-            break
+        # smallest first: the box that holds a handle most tightly has the fewest samples
+        found.sort(key=lambda box: np.prod(np.subtract(box[1], box[0])))
+        for box in found:
+            if cut_handles(mended, [box], level):
+                m = mesh_field(mended, grid, level, mirror=mirror)
+                v, f, n = drop_specks(m.vertices, m.faces, m.normals)
+                handles = (2 - (len(v) - len(f) // 2)) // 2
+                if handles <= 0:
+                    return v, f, n
     return v, f, n
 
 

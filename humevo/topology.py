@@ -141,13 +141,12 @@ def thin_boxes(bodies: Bodies, i: int, grid: Grid, balls=None) -> list:
         return []
     group = np.zeros(len(thin), int) if bodies.ball_group is None \
         else np.asarray(bodies.ball_group)[thin]
-    lo, hi, top = lo[thin] - 2, hi[thin] + 2, np.array(grid.shape)
-    boxes = []
-    for g in np.unique(group).tolist():
-        m = group == g
-        boxes.append((np.maximum(lo[m].min(axis=0), 0).tolist(),
-                      np.minimum(hi[m].max(axis=0), top).tolist()))
-    return boxes
+    order = np.argsort(group, kind="stable")
+    group = group[order]
+    first = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])  # each group's first
+    glo = np.maximum(np.minimum.reduceat(lo[thin[order]], first) - 2, 0)
+    ghi = np.minimum(np.maximum.reduceat(hi[thin[order]], first) + 2, np.array(grid.shape))
+    return list(zip(glo.tolist(), ghi.tolist(), strict=True))
 
 
 def clear_specks(field: np.ndarray, boxes, level: float) -> int:
@@ -165,12 +164,11 @@ def clear_specks(field: np.ndarray, boxes, level: float) -> int:
         pieces, count = ndimage.label(view > level)
         if count < 2:
             continue
-        touching = np.unique(np.concatenate([
-            pieces[0].ravel(), pieces[-1].ravel(), pieces[:, 0].ravel(), pieces[:, -1].ravel(),
-            pieces[:, :, 0].ravel(), pieces[:, :, -1].ravel()]))
         speck = np.ones(count + 1, bool)
-        speck[touching] = False
         speck[0] = False
+        for face in (pieces[0], pieces[-1], pieces[:, 0], pieces[:, -1], pieces[:, :, 0],
+                     pieces[:, :, -1]):
+            speck[face] = False  # pieces that reach the box's faces
         if not speck.any():
             continue
         if total is None:
@@ -254,7 +252,7 @@ def _components(a: np.ndarray, b: np.ndarray, n: int) -> int:
     return connected_components(graph, directed=False)[0]
 
 
-def _merged(boxes: list) -> list:
+def merged(boxes: list) -> list:
     """Boxes ``(lo, hi)``, those that overlap merged into their bounding box (arrays)."""
     out = [[np.asarray(lo), np.asarray(hi)] for lo, hi in boxes]
     k = 0
@@ -280,7 +278,7 @@ def handle_boxes(bodies: Bodies, field: np.ndarray, boxes, grow: int = 0, *,
     grown = [(np.maximum(np.asarray(lo) - grow, start), np.minimum(np.asarray(hi) + grow, top))
              for lo, hi in boxes]
     out = []
-    for lo, hi in _merged(grown) if merge else grown:
+    for lo, hi in merged(grown) if merge else grown:
         euler_, n, loops = patch_topology(
             field[tuple(slice(lo[a], hi[a]) for a in range(3))], bodies.iso_level)
         genus = (2 * n - loops - euler_) // 2
