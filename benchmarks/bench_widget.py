@@ -8,8 +8,9 @@ buffer the kernel sent for it and issued the draw calls of that frame: the kerne
 (after its generation number has moved on) which cells got new arrays and their byte
 sizes, and the page logs every ``bufferData`` upload with its size and frame. Nothing is
 inferred from the picture standing still, so a slow kernel cannot make a run look fast.
-The arrays include the lighter index small figures spin with, and so do the geometry bytes
-per figure. First figures visible is timed in the page, from the cell's start to the
+The arrays include the lighter index small figures spin with where it is drawn (only
+while spinning: still, the spin meshes hold no geometry); the geometry bytes per figure
+always include it. First figures visible is timed in the page, from the cell's start to the
 first frame in which figures cover 2% of the canvas. The spin frame rate counts the frames
 requestAnimationFrame saw drawn between two reads of the canvas (nothing read back in
 between); the distinct frames per second read the canvas back every frame.
@@ -233,9 +234,11 @@ print(json.dumps({"pool_workers": _workers, "widget_ms": _m(_w), "mesh_preview_m
 #: Kernel side: geometry bytes per figure shown, the spin's lighter index included.
 GEOMETRY_BYTES_PY = """
 _cells = [c for c in evo.view._cells[:evo.view.count] if c.buffers is not None]
+# (a figure's lighter index is sent with it, drawn only while spinning)
 print(sum(c.buffers.nbytes + (c.spin_geometry.index.array.nbytes
-                              if getattr(c, 'spin', None) is not None
-                              and c.spin.geometry is c.spin_geometry else 0)
+                              if getattr(c.buffers, 'spin', None) is not None
+                              or (getattr(c, 'spin', None) is not None
+                                  and c.spin.geometry is c.spin_geometry) else 0)
           for c in _cells) / len(_cells))
 """
 
@@ -423,7 +426,9 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path) -> 
                 timer.first.click()
             else:
                 page.get_by_role("button", name="Spin").click()
-            time.sleep(1.5)
+            # steady spin: at 96 figures starting it is 96 messages (the spin meshes
+            # take their geometry) and the lighter indices' first upload
+            time.sleep(3.0)
             fps = {"render_fps": page.evaluate(FPS_JS, 4),
                    "distinct_fps": page.evaluate(DISTINCT_JS, 4)}
             page.locator(".jupyter-threejs canvas").first.screenshot(

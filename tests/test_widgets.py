@@ -434,8 +434,8 @@ def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     view = _three.PopulationView(width=400, height=300)
     view.set_figures([near, far])
     a, b = view._cells
-    assert a.spin.geometry is a.geometry  # a large figure spins in full
-    assert b.spin.geometry is b.spin_geometry
+    # while still the spin meshes hold nothing (no second relay of every buffer update)
+    assert a.spin.geometry is b.spin.geometry is view._no_geometry
     assert b.spin_geometry.attributes["position"] is b.geometry.attributes["position"]
     np.testing.assert_array_equal(b.spin_geometry.index.array, light)
     still = [m.visible for m in view._materials.values()]
@@ -443,8 +443,13 @@ def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     view.start_animation()
     assert view.spinning and not any(m.visible for m in view._materials.values())
     assert all(m.visible for m in view._spin_materials.values())
+    assert a.spin.geometry is a.geometry  # a large figure spins in full
+    assert b.spin.geometry is b.spin_geometry
+    view.set_figure(0, far)  # a figure sent while spinning spins at once
+    assert a.spin.geometry is a.spin_geometry
     view.set_spinning(False)
     assert [m.visible for m in view._materials.values()] == still
+    assert a.spin.geometry is b.spin.geometry is view._no_geometry
     picked = []
     view.on_pick(picked.append)
     view.picker.object = b.spin  # a click on the spinning figure picks it

@@ -165,16 +165,19 @@ class _Cell:
         )
         # What is drawn while the population spins (see SPIN_LEVEL): the figure's own
         # geometry, or for a small figure a lighter index over its vertices. Its
-        # materials are shown only while spinning, the figure mesh's only while still,
-        # so starting and stopping the spin is a few material messages, not one a figure.
+        # materials are shown only while spinning, the figure mesh's only while still.
+        # While still it holds ``no_geometry``: a mesh holding the figure's geometry
+        # relays each change of its buffers up the scene graph in the browser, and two
+        # holders made two relays of every update.
         spin_materials = spin_materials or materials
         self.spin_geometry = p3.BufferGeometry(
             attributes={"position": self.geometry.attributes["position"],
                         "normal": self.geometry.attributes["normal"]},
             index=_Attribute(array=b.index, normalized=False),
         )
-        self.spin = _Mesh(geometry=self.geometry, material=spin_materials["normal"],
-                            frustumCulled=False, name=f"spin{index}")
+        self._light = False  # the spin draws spin_geometry (else the full geometry)
+        self.spin = _Mesh(geometry=self._no_geometry, material=spin_materials["normal"],
+                          frustumCulled=False, name=f"spin{index}")
         self.mesh = _Mesh(
             geometry=self.geometry,
             material=materials["normal"],
@@ -257,7 +260,16 @@ class _Cell:
     def level(self) -> int | None:
         return None if self.buffers is None else self.buffers.level
 
-    def set_buffers(self, buffers: FigureBuffers) -> None:
+    def show_spin(self, spinning: bool) -> None:
+        """Give the spin mesh what it draws while spinning, or nothing while still."""
+        if not spinning:
+            geometry = self._no_geometry
+        else:
+            geometry = self.spin_geometry if self._light else self.geometry
+        if self.spin.geometry is not geometry:
+            self.spin.geometry = geometry
+
+    def set_buffers(self, buffers: FigureBuffers, spinning: bool = False) -> None:
         attributes = self.geometry.attributes
         old = _EMPTY if self.buffers is None else self.buffers
         light = buffers.spin
@@ -280,7 +292,8 @@ class _Cell:
         else:
             indices()
             vertices()
-        self.spin.geometry = self.geometry if light is None else self.spin_geometry
+        self._light = light is not None
+        self.show_spin(spinning)
         self.buffers = buffers
         self._place(visible=True)
 

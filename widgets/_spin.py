@@ -97,6 +97,9 @@ class _SpinMixin:
         new, old = ((self._spin_materials, self._materials) if spinning
                     else (self._materials, self._spin_materials))
         with self.batch():  # one frame: the new set shown, the old one hidden
+            # the spin meshes hold their geometry only while spinning (see _cell)
+            for cell in self._cells[: self._count]:
+                cell.show_spin(spinning)
             for material in dict.fromkeys(new.values()):
                 material.visible = True
             for material in dict.fromkeys(old.values()):

@@ -282,14 +282,14 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
         self.resize(n)
         for i, b in enumerate(buffers):
             if b is not None:
-                self._cells[i].set_buffers(b)
+                self._cells[i].set_buffers(b, spinning=self._spinning)
 
     def set_figure(self, index: int, buffers: FigureBuffers) -> None:
         """Replace the geometry of figure ``index``."""
         self._check_index(index)
         if not isinstance(buffers, FigureBuffers):
             raise TypeError(f"buffers must be FigureBuffers, got {type(buffers).__name__}")
-        self._cells[index].set_buffers(buffers)
+        self._cells[index].set_buffers(buffers, spinning=self._spinning)
         if self._cells[index].width + CELL_GAP > self._cell_width + 1e-9:
             self.set_cell_width(self._cells[index].width + CELL_GAP)  # arms never overlap
 
