@@ -7,7 +7,8 @@ Run::
 Meshes the default genome at 5 mm voxels (rest pose, blend graph on) and prints the
 distances from points on the base mesh to the nearest vertex of the iso-surface and back
 (mean, median, 90th percentile; the head, its face, the neck, shoulders, chest, waist,
-hands and feet apart), leaving out the armpits, where re-posing the arms tears the base mesh.
+crotch, hands and feet apart), leaving out the armpits, where re-posing the arms tears the
+base mesh.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ def main(argv):
                     ("shoulders", (y > 1.30) & (y < 1.48) & (x > 0.08) & (x < 0.30)),
                     ("chest", (y > 1.15) & (y < 1.40) & (x < 0.16) & (z > 0.0)),
                     ("waist", (y > 0.95) & (y < 1.15) & (x < 0.20)),
+                    ("crotch", (y > 0.80) & (y < 0.95) & (x < 0.08) & (z > 0.02)),
                     ("hands", x > 0.68), ("feet", y < 0.12)):
         print(f"  {name}: mean {there[m].mean():.1f} mm, median {np.median(there[m]):.1f}")
     print(f"surface -> base mesh: mean {back.mean():.1f} mm, "
