@@ -616,7 +616,7 @@ def test_taste_line_names_each_body_region_once():
     text = evo.taste.value
     assert "You seem to want" in text
     phrases = text.split("<i>")[1].split("</i>")[0].split(", ")
-    regions = [p.split()[-1] for p in phrases]
+    regions = [" ".join(p.split()[1:]) for p in phrases]  # "bigger upper torso": upper torso
     assert len(phrases) <= 3 and len(set(regions)) == len(regions), phrases
 
 
