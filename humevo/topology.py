@@ -68,18 +68,21 @@ def dominant_groups(parts: dict, shape) -> np.ndarray:
     return label
 
 
-def separate(field: np.ndarray, label: np.ndarray, far: np.ndarray, level: float) -> int:
+def separate(field: np.ndarray, label: np.ndarray, far: np.ndarray, level: float,
+             near: np.ndarray | None = None) -> int:
     """Set just outside, in place, the weaker of every two neighbouring inside samples
     whose groups are not paired (``far[g, h]``); returns how many samples were set.
 
     ``field`` must be C-contiguous with no inside sample on its faces but the first X
-    plane (`humevo.field.grid_for` pads every grid by two samples)."""
+    plane (`humevo.field.grid_for` pads every grid by two samples). ``near``, a mask of
+    the grid, may say where such pairs can be (one sample of each pair is in it)."""
     flat, lab = field.reshape(-1), label.reshape(-1)
+    where = None if near is None else near.reshape(-1)
     _, ny, nz = field.shape
     low = np.float32(level * (1.0 - GAP))
     n = 0
     for _ in range(4):  # setting a sample outside makes no new pair; a few passes suffice
-        ins = np.flatnonzero(flat > level)
+        ins = np.flatnonzero(flat > level if where is None else (flat > level) & where)
         lab_ins = lab[ins]
         changed = 0
         for a, b, c in _OFFSETS:
@@ -110,13 +113,7 @@ SPECK = 0.02
 
 def drop_specks(verts, faces, normals):
     """The triangle mesh without its specks: pieces under `SPECK` of the largest."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    n = len(verts)
-    a, b = faces.ravel(), faces[:, [1, 2, 0]].ravel()
-    graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(n, n))
-    count, piece = connected_components(graph, directed=False)
+    count, piece = _pieces(faces, len(verts))
     if count == 1:
         return verts, faces, normals
     size = np.bincount(piece)
@@ -191,7 +188,18 @@ def separated_field(bodies: Bodies, field: np.ndarray, parts: dict) -> np.ndarra
     out[np.abs(out - level) < 1e-5] = level - np.float32(1e-5)
     if not bodies.blends_all:
         far = _far_matrix(bodies.cliques)
-        separate(out, dominant_groups(parts, field.shape), far, bodies.iso_level)
+        # a sample of group g beside one of h lies in g's box and within a sample of h's
+        keys = list(parts)
+        glo = np.array([parts[g][0] for g in keys])
+        ghi = np.array([parts[g][1] for g in keys])
+        lo = np.maximum(np.maximum(glo[:, None], glo[None]) - 1, 0)
+        hi = np.minimum(ghi[:, None], ghi[None]) + 1
+        pairs = np.all(lo < hi, axis=-1) & far[np.ix_(keys, keys)]
+        near = np.zeros(field.shape, bool)
+        for j, k in np.argwhere(np.triu(pairs)).tolist():
+            a, z = lo[j, k], hi[j, k]
+            near[a[0]:z[0], a[1]:z[1], a[2]:z[2]] = True
+        separate(out, dominant_groups(parts, field.shape), far, bodies.iso_level, near)
     return out
 
 
@@ -343,6 +351,12 @@ def cut_handles(field: np.ndarray, boxes, level: float, keeps=None) -> int:
 
 def pieces(faces: np.ndarray, n: int) -> int:
     """How many connected pieces a triangle mesh of ``n`` vertices has."""
+    return _pieces(faces, n)[0]
+
+
+def _pieces(faces: np.ndarray, n: int) -> tuple[int, np.ndarray]:
+    """How many connected pieces a triangle mesh of ``n`` vertices has, and each
+    vertex's piece."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -353,4 +367,5 @@ def pieces(faces: np.ndarray, n: int) -> int:
     indptr[:m + 1] = np.arange(0, 3 * m + 1, 3, dtype=np.int32)
     indices = faces.ravel().astype(np.int32) + np.int32(m)
     graph = csr_matrix((np.ones(3 * m), indices, indptr), shape=(m + n, m + n))
-    return connected_components(graph, directed=True, connection="weak")[0]
+    count, label = connected_components(graph, directed=True, connection="weak")
+    return count, label[m:]
