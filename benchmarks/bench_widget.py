@@ -16,6 +16,7 @@ requestAnimationFrame saw drawn between two reads of the canvas (nothing read ba
 between); the distinct frames per second read the canvas back every frame.
 
     python benchmarks/bench_widget.py [--sizes 16 48 96] [--clicks 15] [--generations 3]
+                                      [--drop-debug-log]
 """
 
 from __future__ import annotations
@@ -350,7 +351,16 @@ def _live_edit(page, moves: int) -> list[float]:
     return out
 
 
-def bench(size: int, clicks: int, generations: int, playwright, shots: Path) -> dict:
+#: With --drop-debug-log: the page's console.debug does nothing. pythreejs writes one line
+#: per change it relays up the scene graph (some 400 per generation of 16 figures, 2,600
+#: of 96), and Playwright, like DevTools when open, is sent every line; a browser with
+#: neither pays much less for them. Off by default: the default run measures what the
+#: harness sees.
+DROP_DEBUG_JS = "console.debug = () => {};"
+
+
+def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
+          drop_debug: bool = False) -> dict:
     root = Path(tempfile.mkdtemp(prefix=f"humevo-bench-{size}-"))
     L.write_notebook(root / "bench.ipynb", [
         f"from humevo.widgets import Evolver\nevo = Evolver(population={size}, seed=1)\nevo"])
@@ -361,6 +371,8 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path) -> 
         try:
             page = L.new_page(browser)
             page.add_init_script(UPLOAD_HOOK)
+            if drop_debug:
+                page.add_init_script(DROP_DEBUG_JS)
             page.add_init_script(FIRST_VISIBLE_HOOK.replace(
                 "BG", json.dumps([int(v) for v in L.background_rgb()])))
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -468,6 +480,8 @@ def main(argv=None):
     parser.add_argument("--clicks", type=int, default=15)
     parser.add_argument("--generations", type=int, default=3)
     parser.add_argument("--screenshots", type=Path, default=L.REPO / "artifacts" / "browser")
+    parser.add_argument("--drop-debug-log", action="store_true",
+                        help="make the page's console.debug a no-op (see DROP_DEBUG_JS)")
     args = parser.parse_args(argv)
     if any(n < 1 or n > 96 for n in args.sizes):
         parser.error(f"--sizes must be between 1 and 96, got {args.sizes}")
@@ -478,10 +492,11 @@ def main(argv=None):
     with sync_playwright() as playwright:
         for n in args.sizes:
             results.append(bench(n, args.clicks, args.generations, playwright,
-                                 args.screenshots))
+                                 args.screenshots, args.drop_debug_log))
             print(json.dumps(results[-1]), file=sys.stderr, flush=True)
     print(json.dumps({
         "renderer": "headless Chromium, SwiftShader software WebGL (no GPU)",
+        "console_debug": "dropped" if args.drop_debug_log else "kept",
         "resolution": "preview",
         "results": results,
     }, indent=2))
