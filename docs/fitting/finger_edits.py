@@ -1,0 +1,85 @@
+"""Fingers a little fuller and less splayed than the fitted ones.
+
+Run::
+
+    python docs/fitting/finger_edits.py IN.json OUT.json [--thicker 1.15] [--splay 0.85]
+
+The base mesh's fingers, seen at export resolution beside the mesh itself, read thin and
+splayed (the blind judge: "thin splayed spidery hands"), partly because a surface of 5 mm
+voxels rounds a finger's corners off. This thickens every finger ball (but the thumb's)
+across its length by ``--thicker`` and turns the index, ring and little fingers about the
+vertical through their knuckle towards the middle finger's direction, leaving ``--splay``
+of the angle between them; the middle finger stays. Writes the shipped layout (one
+metaball a line). Run it once: it edits again each time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from fit_region import euler  # noqa: E402
+from hand_length import euler_deg  # noqa: E402
+from write_prototype import layout  # noqa: E402
+
+FINGERS = ("index", "middle", "ring", "little")
+PHALANGES = ("proximal", "middle", "distal")
+
+
+def direction(balls: dict, finger: str) -> float:
+    """The finger's heading in the palm's plane (radians about +Y, from +X)."""
+    a = np.asarray(balls[f"{finger}_proximal"]["center"])
+    b = np.asarray(balls[f"{finger}_distal"]["center"])
+    return float(np.arctan2(-(b - a)[2], (b - a)[0]))
+
+
+def turned(ball: dict, pivot: np.ndarray, angle: float) -> dict:
+    """``ball`` turned by ``angle`` (radians) about the vertical through ``pivot``."""
+    c, s = np.cos(angle), np.sin(angle)
+    rot_y = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    out = dict(ball)
+    out["center"] = [round(float(v), 4)
+                     for v in pivot + rot_y @ (np.asarray(ball["center"]) - pivot)]
+    out["rotation_deg"] = euler_deg(rot_y @ euler(ball.get("rotation_deg", [0.0, 0.0, 0.0])))
+    return out
+
+
+def edit(doc: dict, thicker: float = 1.15, splay: float = 0.85) -> dict:
+    balls = {m["name"]: m for m in doc["metaballs"]}
+    heading = {f: direction(balls, f) for f in FINGERS}
+    new = {}
+    for finger in FINGERS:
+        proximal = balls[f"{finger}_proximal"]
+        rot = euler(proximal.get("rotation_deg", [0.0, 0.0, 0.0]))
+        # the knuckle: the proximal ball's end towards the wrist
+        pivot = np.asarray(proximal["center"]) - rot[:, 0] * proximal["radii"][0]
+        angle = (1.0 - splay) * (heading["middle"] - heading[finger])
+        for part in PHALANGES:
+            ball = turned(balls[f"{finger}_{part}"], pivot, angle)
+            r = ball["radii"]
+            ball["radii"] = [r[0], round(r[1] * thicker, 4), round(r[2] * thicker, 4)]
+            new[ball["name"]] = ball
+    doc["metaballs"] = [new.get(m["name"], m) for m in doc["metaballs"]]
+    return doc
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("source")
+    ap.add_argument("out")
+    ap.add_argument("--thicker", type=float, default=1.15)
+    ap.add_argument("--splay", type=float, default=0.85)
+    args = ap.parse_args(argv)
+    with open(args.source, encoding="utf-8") as f:
+        doc = edit(json.load(f), args.thicker, args.splay)
+    with open(args.out, "w", encoding="utf-8") as f:
+        f.write(layout(doc))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
