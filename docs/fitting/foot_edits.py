@@ -33,8 +33,10 @@ FOOT = (
     ("lateral_foot", None, (0.2577, 0.027, 0.058), (0.0228, 0.025, 0.072), None, None),
     ("instep", None, (0.224, 0.050, 0.084), (0.034, 0.018, 0.06), (22.0, 0.0, 0.0), None),
     ("ball_of_foot", None, (0.228, 0.0195, 0.135), (0.041, 0.0205, 0.032), None, None),
-    ("big_toe", "big_toe", (0.201, 0.017, 0.163), (0.0125, 0.015, 0.020), None, None),
-    ("big_toe_tip", "big_toe", (0.203, 0.014, 0.188), (0.012, 0.012, 0.014), None, None),
+    # the big toe reaches back over the ball of the foot and its tip is flatter, so its top
+    # slopes down from the ball as the mesh's does (no bump at its root)
+    ("big_toe", "big_toe", (0.201, 0.018, 0.157), (0.0125, 0.0145, 0.026), None, None),
+    ("big_toe_tip", "big_toe", (0.203, 0.0125, 0.189), (0.012, 0.0105, 0.014), None, None),
     ("second_toe", "toes_a", (0.226, 0.017, 0.178), (0.0075, 0.011, 0.024), (10.0, 0.0, 0.0),
      None),
     ("third_toe", "toes_b", (0.243, 0.016, 0.170), (0.007, 0.010, 0.021), (12.0, 0.0, 0.0), None),
