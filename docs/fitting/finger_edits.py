@@ -2,7 +2,7 @@
 
 Run::
 
-    python docs/fitting/finger_edits.py IN.json OUT.json [--thicker 1.15] [--splay 0.85]
+    python docs/fitting/finger_edits.py IN.json OUT.json [--thicker 1.07] [--splay 0.85]
 
 The base mesh's fingers, seen at export resolution beside the mesh itself, read thin and
 splayed (the blind judge: "thin splayed spidery hands"), partly because a surface of 5 mm
@@ -48,7 +48,7 @@ def turned(ball: dict, pivot: np.ndarray, angle: float) -> dict:
     return out
 
 
-def edit(doc: dict, thicker: float = 1.15, splay: float = 0.85) -> dict:
+def edit(doc: dict, thicker: float = 1.07, splay: float = 0.85) -> dict:
     balls = {m["name"]: m for m in doc["metaballs"]}
     heading = {f: direction(balls, f) for f in FINGERS}
     new = {}
@@ -71,7 +71,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("source")
     ap.add_argument("out")
-    ap.add_argument("--thicker", type=float, default=1.15)
+    ap.add_argument("--thicker", type=float, default=1.07)
     ap.add_argument("--splay", type=float, default=0.85)
     args = ap.parse_args(argv)
     with open(args.source, encoding="utf-8") as f:
