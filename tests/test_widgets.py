@@ -380,6 +380,29 @@ def test_adapter_with_synthetic_mesh():
     np.testing.assert_allclose(q, (0, 0, 0, 1), atol=1e-12)
 
 
+def test_a_replaced_spin_animation_closes_after_the_browser_had_time_to_make_it(monkeypatch):
+    # A view that grows twice in a row replaces its spin animation twice; closing the
+    # first at once, while the browser may still be making its models, showed "widget
+    # model not found" in the page's console. In a kernel (an event loop) it closes later.
+    from humevo.widgets import _spin
+
+    monkeypatch.setattr(_spin, "RETIRE_S", 0.05)
+    sphere = trimesh.creation.icosphere(subdivisions=1, radius=0.3)
+    arrays = _three.figure_arrays(sphere.vertices, sphere.faces, sphere.vertex_normals)
+
+    async def grow():
+        view = _three.PopulationView(width=400, height=300)
+        view.set_figures([arrays, arrays])
+        first = (view.action, view._mixer, view.action.clip)
+        view.resize(3)
+        still_open = all(w.comm is not None for w in first)
+        await asyncio.sleep(0.2)
+        return still_open, all(w.comm is None for w in first), view.action.comm is not None
+
+    still_open, closed_later, new_open = asyncio.run(grow())
+    assert still_open and closed_later and new_open
+
+
 def test_figure_updates_stay_local_in_the_scene_graph():
     # In the browser every change of a model travels up to each model that holds it:
     # a figure update must touch only its own geometry and mesh.

@@ -23,6 +23,9 @@ FIGURE_MID_HEIGHT = 0.95
 FOV = 30.0
 #: The browser render loop pauses after the rotation has been still this long (seconds).
 IDLE_S = 2.0
+#: Seconds a replaced spin animation stays open before its widgets close (the browser
+#: may still be making their models when the kernel replaces them).
+RETIRE_S = 5.0
 #: A pick this soon (seconds) after the camera moved in the browser ends a drag: ignored.
 DRAG_WINDOW_S = 0.4
 ELEVATION_DEG = 8.0

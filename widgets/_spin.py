@@ -16,7 +16,7 @@ import pythreejs as p3
 from ipywidgets import jslink
 
 from ._coalesce import _running_loop
-from ._layout import FRAMES, IDLE_S, SPIN_FPS, spin_quaternions
+from ._layout import FRAMES, IDLE_S, RETIRE_S, SPIN_FPS, spin_quaternions
 
 
 class _SpinMixin:
@@ -110,17 +110,28 @@ class _SpinMixin:
         """The spin's lighter figures are drawn."""
         return self._spinning
 
+    def _retire(self, widgets) -> None:
+        """Close ``widgets`` after :data:`RETIRE_S` (at once without an event loop)."""
+        loop = _running_loop()
+        if loop is None:
+            for widget in widgets:
+                widget.close()
+            return
+        loop.call_later(RETIRE_S, lambda: [widget.close() for widget in widgets])
+
     def _rebuild_animation(self) -> None:
         for link in self._time_links:
             link.unlink()
         self._time_links = []
         if self.action is not None:
             # Close the old animation: left open, its models keep listening to the
-            # population in the browser and relay every change of every figure.
+            # population in the browser and relay every change of every figure. Not at
+            # once: the browser may still be making those models (a view that grows
+            # twice in a row), and a model closed under a model being made is "widget
+            # model not found" in the page's console.
             self.action.stop()
             clip = self.action.clip
-            for widget in (self.action, self._mixer, *clip.tracks, clip):
-                widget.close()
+            self._retire((self.action, self._mixer, *clip.tracks, clip))
         times = np.arange(1, FRAMES + 2, dtype=np.float32)
         values = spin_quaternions(times)
         tracks = [
