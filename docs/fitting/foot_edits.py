@@ -16,11 +16,10 @@ Running it twice changes nothing more.
 
 from __future__ import annotations
 
-import json
 import sys
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from write_prototype import layout  # noqa: E402
+from write_prototype import edit_file  # noqa: E402
 
 TOE_GROUPS = ("big_toe", "toes_a", "toes_b")
 
@@ -74,14 +73,7 @@ def edit(doc: dict) -> dict:
 
 
 def main(argv):
-    if len(argv) != 3:
-        print("usage: foot_edits.py IN.json OUT.json", file=sys.stderr)
-        return 2
-    with open(argv[1], encoding="utf-8") as f:
-        doc = edit(json.load(f))
-    with open(argv[2], "w", encoding="utf-8") as f:
-        f.write(layout(doc))
-    return 0
+    return edit_file(argv, edit, "foot_edits.py")
 
 
 if __name__ == "__main__":

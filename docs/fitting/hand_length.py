@@ -15,14 +15,13 @@ shipped layout (one metaball a line). Run it once: it shortens again each time.
 
 from __future__ import annotations
 
-import json
 import sys
 
 import numpy as np
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from fit_region import euler  # noqa: E402
-from write_prototype import layout  # noqa: E402
+from write_prototype import edit_file  # noqa: E402
 
 STRETCH = 1.09  # base_mesh.py's span_scale
 
@@ -66,14 +65,7 @@ def edit(doc: dict, factor: float = 1.0 / STRETCH) -> dict:
 
 
 def main(argv):
-    if len(argv) != 3:
-        print("usage: hand_length.py IN.json OUT.json", file=sys.stderr)
-        return 2
-    with open(argv[1], encoding="utf-8") as f:
-        doc = edit(json.load(f))
-    with open(argv[2], "w", encoding="utf-8") as f:
-        f.write(layout(doc))
-    return 0
+    return edit_file(argv, edit, "hand_length.py")
 
 
 if __name__ == "__main__":

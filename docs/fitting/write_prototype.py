@@ -36,16 +36,22 @@ def layout(doc: dict) -> str:
     return text
 
 
-def main(argv):
+def edit_file(argv, edit, name: str) -> int:
+    """The command line of an edit script: ``name IN.json OUT.json`` applies ``edit`` (a
+    function of the prototype document) and writes the result one ball per line."""
     if len(argv) != 3:
-        print("usage: write_prototype.py IN.json OUT.json", file=sys.stderr)
+        print(f"usage: {name} IN.json OUT.json", file=sys.stderr)
         return 2
     with open(argv[1], encoding="utf-8") as f:
-        doc = json.load(f)
+        doc = edit(json.load(f))
     with open(argv[2], "w", encoding="utf-8") as f:
         f.write(layout(doc))
     print(argv[2], len(doc["metaballs"]), "metaball entries")
     return 0
+
+
+def main(argv):
+    return edit_file(argv, lambda doc: doc, "write_prototype.py")
 
 
 if __name__ == "__main__":
