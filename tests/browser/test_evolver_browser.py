@@ -220,9 +220,18 @@ def test_spin_turns_the_figures_in_the_browser_alone(session):
     page.get_by_role("button", name="Spin").click()
     _until(page, "print(evo.view._playing, evo.view.action.paused)", "False True",
            "the render loop did not pause after Spin was stopped", timeout=15)
+    # The kernel has paused; the browser may still be drawing the swap back from the
+    # lighter spin meshes (one last change). Still means two snapshots 0.5 s apart agree
+    # within 10 s; figures that keep turning never give two equal snapshots.
+    deadline = time.monotonic() + 10.0
     still = L.snapshot(page)
-    time.sleep(0.5)
-    assert np.array_equal(L.snapshot(page), still), "the figures kept turning after Spin"
+    while True:
+        time.sleep(0.5)
+        now = L.snapshot(page)
+        if np.array_equal(now, still):
+            break
+        assert time.monotonic() < deadline, "the figures kept turning after Spin"
+        still = now
     _py(page, "evo.frame.value = 2; evo.frame.value = 1")  # back to the slider's frame
     time.sleep(1.0)
 
