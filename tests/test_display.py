@@ -8,8 +8,10 @@ from concurrent.futures import Future
 import numpy as np
 import pytest
 import trimesh
-from humevo.widgets import _display
-from humevo.widgets._display import Coalescer, MeshPool, display_buffers, level_for, quantize
+from humevo.widgets import _buffers, _display
+from humevo.widgets._buffers import quantize
+from humevo.widgets._coalesce import Coalescer
+from humevo.widgets._display import MeshPool, display_buffers, level_for
 
 import humevo
 
@@ -34,12 +36,12 @@ def test_figures_in_the_shared_box_share_one_placement():
     # placement of its own (its mesh's scale and position stay as they are).
     a, b = humevo.mesh(humevo.random_genomes(2, rng=3), resolution=_display.LEVELS[2])
     qa, qb = (quantize(m.vertices, m.faces, m.normals) for m in (a, b))
-    assert qa.scale == qb.scale == _display.BOX_HALF / 32767
-    assert qa.offset == qb.offset == (0.0, _display.BOX_CENTRE_Y, 0.0)
+    assert qa.scale == qb.scale == _buffers.BOX_HALF / 32767
+    assert qa.offset == qb.offset == (0.0, _buffers.BOX_CENTRE_Y, 0.0)
     # arms out past the box (x beyond 1.3 m): a step of its own; it still decodes to itself
     wide = a.vertices * [1.6, 1.0, 1.0]
     q = quantize(wide, a.faces, a.normals)
-    assert q.scale > qa.scale and q.offset[1] != _display.BOX_CENTRE_Y
+    assert q.scale > qa.scale and q.offset[1] != _buffers.BOX_CENTRE_Y
     shift = (wide.min(0) + wide.max(0)) / 2 * [1, 0, 1]
     np.testing.assert_allclose(q.vertices() + shift, wide, atol=q.scale)
 

@@ -433,12 +433,12 @@ def test_figure_updates_stay_local_in_the_scene_graph():
 def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     from dataclasses import replace
 
-    from humevo.widgets import _cell
+    from humevo.widgets import _buffers
 
     sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.9)
     near = _three.figure_arrays(sphere.vertices, sphere.faces, sphere.vertex_normals)
-    far = replace(near, level=_cell.SPIN_LEVEL)
-    light = _cell.spin_index(far)
+    far = replace(near, level=_buffers.SPIN_LEVEL)
+    light = _buffers.spin_index(far)
     faces = light.reshape(-1, 3)
     assert light.dtype == far.index.dtype and 0 < len(faces) < 0.9 * len(far.index) // 3
     assert faces.max() < len(far.position)
@@ -447,10 +447,10 @@ def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     assert len(np.unique(np.sort(faces, axis=1), axis=0)) == len(faces)
     # the lighter surface stays within a cluster of the full one
     kept = far.vertices()[np.unique(faces)]
-    assert np.linalg.norm(kept, axis=1).min() > 0.9 - _cell.SPIN_CLUSTER
+    assert np.linalg.norm(kept, axis=1).min() > 0.9 - _buffers.SPIN_CLUSTER
     # buffers quantized at that level (in the pool's workers) carry it; finer ones do not
-    made = _cell.quantize(sphere.vertices, sphere.faces, sphere.vertex_normals,
-                          level=_cell.SPIN_LEVEL)
+    made = _buffers.quantize(sphere.vertices, sphere.faces, sphere.vertex_normals,
+                          level=_buffers.SPIN_LEVEL)
     np.testing.assert_array_equal(made.spin, light)
     assert near.spin is None
 

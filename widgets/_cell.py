@@ -9,7 +9,7 @@ import pythreejs as p3
 from pythreejs.traits import Euler, Matrix4, Vector3, Vector4
 from traitlets import CInt, List
 
-from ._buffers import SPIN_CLUSTER, SPIN_LEVEL, FigureBuffers, quantize, spin_index  # noqa: F401
+from ._buffers import SPIN_LEVEL, FigureBuffers, quantize, spin_index
 
 STATES = ("normal", "selected", "rejected", "editing")
 #: Body colour per state: the body keeps its skin shading when selected; a rejected one

@@ -28,16 +28,7 @@ import numpy as np
 
 import humevo
 
-from ._buffers import (  # noqa: F401 - names that lived here
-    BOX_CENTRE_Y,
-    BOX_HALF,
-    SPIN_CLUSTER,
-    SPIN_LEVEL,
-    FigureBuffers,
-    quantize,
-    spin_index,
-)
-from ._coalesce import Coalescer, _running_loop  # noqa: F401 - names that lived here
+from ._buffers import FigureBuffers, quantize
 
 #: Voxel size in metres of each level of detail, finest first. A figure in a grid of
 #: 12-16 is ~100 px tall (level 1, about 4,300 triangles), in a grid of 48 ~60 px (level

@@ -22,7 +22,8 @@ import scipy.sparse.csgraph  # noqa: F401
 
 import humevo
 
-from ._display import Coalescer, MeshPool, shared_pool
+from ._coalesce import Coalescer
+from ._display import MeshPool, shared_pool
 
 #: Seconds between bursts of figures sent while a generation is meshed (after the first).
 FLUSH_S = 0.25

@@ -24,6 +24,7 @@ from ipywidgets import Dropdown, Layout
 
 from humevo.validation import check_int
 
+from ._buffers import FigureBuffers
 from ._camera import _CameraMixin
 from ._cell import (  # noqa: F401 - names that lived here, imported back
     _COLORS,
@@ -45,7 +46,6 @@ from ._cell import (  # noqa: F401 - names that lived here, imported back
     figure_arrays,
     payload_bytes,
 )
-from ._display import FigureBuffers
 from ._layout import (  # noqa: F401 - names that lived here, imported back
     BACKGROUND,
     CELL_GAP,

@@ -22,7 +22,7 @@ from humevo.model import SHOWN_PROTOTYPE
 from humevo.validation import check_choice, check_indices, check_instance, check_int
 
 from ._callbacks import _EvolverCallbacks
-from ._display import _running_loop
+from ._coalesce import _running_loop
 from ._figures import FigureDisplay, figure_width
 from ._three import CELL_GAP, FRAMES, PopulationView
 from .controls import ActionBar, SettingsPanel, taste_text
