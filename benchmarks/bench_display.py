@@ -89,8 +89,9 @@ def _run(kc, code: str, timeout: float = 600.0, geometry: int = 0
 
 
 def _is_geometry(msg: dict) -> bool:
-    """A comm update carrying a figure's buffers (an int16 position array)."""
-    if msg["header"]["msg_type"] != "comm_msg" or not msg.get("buffers"):
+    """A comm message carrying a figure's buffers (an int16 position array): an update of
+    an attribute, or a new attribute model."""
+    if msg["header"]["msg_type"] not in ("comm_msg", "comm_open") or not msg.get("buffers"):
         return False
     state = msg["content"].get("data", {}).get("state", {})
     array = state.get("array")

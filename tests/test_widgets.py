@@ -424,10 +424,34 @@ def test_figure_updates_stay_local_in_the_scene_graph():
     view.set_states(["normal", "rejected", "normal"])
     assert not cell.outline.visible and cell.outline.geometry is not cell.geometry
     assert view._cells[1].outline.material is view._outlines["rejected"]
-    # the picker's bounding sphere comes from the int16 cube's corners, which hold every
-    # quantized figure, so updates need not recompute it
-    corners = _three._EMPTY.position.astype(int)
-    assert np.abs(arrays.position).max() <= np.abs(corners).min()
+
+
+
+def test_a_figure_update_is_new_geometry_and_the_old_one_is_closed():
+    # Replacing the arrays of a geometry's attributes made the browser send each one's
+    # new version back (a message up and two status messages down per array); a figure
+    # update makes new models instead, which start at the version the browser gives them.
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.3)
+    arrays = _three.figure_arrays(sphere.vertices, sphere.faces, sphere.vertex_normals)
+    view = _three.PopulationView(width=400, height=300)
+    view.resize(2)
+    cell = view._cells[0]
+    assert cell.mesh.geometry is view._no_geometry and not cell.mesh.visible
+    view.set_figure(0, arrays)
+    first = cell.geometry
+    assert cell.mesh.geometry is first and cell.mesh.visible
+    models = [first, first.index, *first.attributes.values()]
+    assert all(m.version == 1 for m in models[1:])
+    view.set_states(["selected", "normal"])
+    view.set_figure(0, arrays)
+    assert cell.geometry is not first and cell.mesh.geometry is cell.geometry
+    assert cell.outline.geometry is cell.geometry  # the shown outline follows
+    # the replaced models close with the next update (the browser has moved on by then)
+    assert all(m.comm is not None for m in models)
+    view.set_figure(0, arrays)
+    assert all(m.comm is None for m in models)
+    assert all(m.comm is not None for m in [cell.geometry, *cell.geometry.attributes.values()])
+    np.testing.assert_array_equal(cell.geometry.attributes["position"].array, arrays.position)
 
 
 def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():

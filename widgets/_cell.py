@@ -47,21 +47,12 @@ EDITED_LABEL_COLOR = "#1f5fd0"
 
 
 
-def _set_array(attribute, array):
-    """``attribute`` now holding ``array``, or a new one where the dtype changed
-    (three.js keeps a buffer's element type)."""
-    if attribute.array.dtype != array.dtype:
-        return _Attribute(array=array, normalized=False)
-    attribute.array = array
-    return attribute
-
-
 def _no_geometry():
     """A tiny geometry that draws nothing (what hidden outlines hold)."""
     return p3.BufferGeometry(
-        attributes={"position": p3.BufferAttribute(array=np.zeros((1, 3), np.float32)),
-                    "normal": p3.BufferAttribute(array=np.zeros((1, 3), np.float32))},
-        index=p3.BufferAttribute(array=np.zeros(3, np.uint16)))
+        attributes={"position": _Attribute(array=np.zeros((1, 3), np.float32)),
+                    "normal": _Attribute(array=np.zeros((1, 3), np.float32))},
+        index=_Attribute(array=np.zeros(3, np.uint16)))
 
 
 def figure_arrays(vertices, faces, normals) -> FigureBuffers:
@@ -82,10 +73,27 @@ def payload_bytes(buffers: FigureBuffers) -> int:
 
 
 class _Attribute(p3.BufferAttribute):
-    """A BufferAttribute whose ``version`` (pushed back by the browser after every upload)
-    is not echoed back to it: three messages less per figure update."""
+    """A BufferAttribute made once and never changed, that the browser sends nothing back
+    for. The browser makes its attribute with ``version`` 1 (three.js counts each upload
+    request) and sends the model its version whenever it differs, and it re-uploads an
+    attribute whose array changes and sends the new version each time: one message up,
+    and two kernel status messages down, for each array. A model that starts at 1 and
+    whose array is never replaced (a figure update makes new attributes) sends none."""
 
-    version = CInt(-1, allow_none=False).tag(sync=True, echo_update=False)
+    version = CInt(1, allow_none=False).tag(sync=True, echo_update=False)
+
+
+def figure_geometry(buffers: FigureBuffers, light: np.ndarray | None = None):
+    """New pythreejs geometries for ``buffers``: the figure's, and with ``light`` the
+    lighter index's over the same position and normal attributes (else ``None``)."""
+    position = _Attribute(array=buffers.position, normalized=False)  # int16 steps
+    normal = _Attribute(array=buffers.normal, normalized=True)  # the GPU reads -1..1
+    attributes = {"position": position, "normal": normal}
+    geometry = p3.BufferGeometry(attributes=attributes,
+                                 index=_Attribute(array=buffers.index, normalized=False))
+    spin = None if light is None else p3.BufferGeometry(
+        attributes=attributes, index=_Attribute(array=light, normalized=False))
+    return geometry, spin
 
 
 _IDENTITY = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]
@@ -120,15 +128,9 @@ _Sprite = _quiet(p3.Sprite)
 _TextTexture = _quiet(p3.TextTexture, "version")
 
 
-#: What an empty cell holds until its figure's geometry arrives: one degenerate triangle
-#: (nothing is drawn) among the eight corners of the int16 cube. The picker's bounding
-#: sphere is computed once from these corners and then kept: it holds every quantized
-#: figure (whose positions all lie in that cube), so no figure update has to ask the
-#: browser for a new sphere (a message, a state sync back and a scene-wide change event).
-_CORNERS = np.array([[x, y, z] for x in (-32767, 32767) for y in (-32767, 32767)
-                     for z in (-32767, 32767)], np.int16)
-_EMPTY = FigureBuffers(_CORNERS, np.zeros((8, 3), np.int8), np.zeros(3, np.uint16), 1.0,
-                       (0.0, 0.0, 0.0), 0)
+#: Where an empty cell's mesh stands (it draws nothing until its figure arrives).
+_EMPTY = FigureBuffers(np.zeros((1, 3), np.int16), np.zeros((1, 3), np.int8),
+                       np.zeros(3, np.uint16), 1.0, (0.0, 0.0, 0.0), 0)
 
 
 class _Cell:
@@ -139,23 +141,19 @@ class _Cell:
                  ring_geometry, ring_materials, outlines: dict, no_geometry=None,
                  spin_materials: dict | None = None):
         b = _EMPTY if buffers is None else buffers
-        self.geometry = p3.BufferGeometry(
-            attributes={
-                # int16 steps; the mesh's scale and position turn them into metres.
-                "position": _Attribute(array=b.position, normalized=False),
-                # int8, normalized: the GPU reads -127..127 as -1..1.
-                "normal": _Attribute(array=b.normal, normalized=True),
-            },
-            index=_Attribute(array=b.index, normalized=False),
-        )
-        self.buffers = buffers
+        # Until its figure arrives the cell holds ``no_geometry`` (shared by every cell);
+        # each figure then comes in geometries of its own (see set_buffers).
+        self._no_geometry = no_geometry if no_geometry is not None else _no_geometry()
+        self.geometry = self._no_geometry
+        self.spin_geometry = None  # a small figure's lighter index (see show_spin)
+        self._retired: list = []  # models the last update replaced (see set_buffers)
+        self.buffers = None
         # The outline shares the figure's geometry (no extra bytes): its back faces,
         # pushed out along the normals in the shader, show as a rim around the body. It
         # is a child of the figure mesh, so it follows the mesh's placement without
-        # messages of its own; while hidden it holds ``no_geometry`` (shared by every
-        # cell), so an update of the figure's buffers is one change in the browser, not
-        # two (each change there travels up the whole scene graph).
-        self._no_geometry = no_geometry if no_geometry is not None else self.geometry
+        # messages of its own; while hidden it holds ``no_geometry``, so a figure update
+        # is one change in the browser, not two (each change there travels up the whole
+        # scene graph).
         self.outline = _Mesh(
             geometry=self._no_geometry,
             material=outlines["selected"],
@@ -166,26 +164,19 @@ class _Cell:
         # What is drawn while the population spins (see SPIN_LEVEL): the figure's own
         # geometry, or for a small figure a lighter index over its vertices. Its
         # materials are shown only while spinning, the figure mesh's only while still.
-        # While still it holds ``no_geometry``: a mesh holding the figure's geometry
-        # relays each change of its buffers up the scene graph in the browser, and two
-        # holders made two relays of every update.
+        # While still it holds ``no_geometry``: two holders of the figure's geometry
+        # made two relays of every change in the browser.
         spin_materials = spin_materials or materials
-        self.spin_geometry = p3.BufferGeometry(
-            attributes={"position": self.geometry.attributes["position"],
-                        "normal": self.geometry.attributes["normal"]},
-            index=_Attribute(array=b.index, normalized=False),
-        )
-        self._light = False  # the spin draws spin_geometry (else the full geometry)
         self.spin = _Mesh(geometry=self._no_geometry, material=spin_materials["normal"],
                           frustumCulled=False, name=f"spin{index}")
         self.mesh = _Mesh(
-            geometry=self.geometry,
+            geometry=self._no_geometry,
             material=materials["normal"],
             frustumCulled=False,
             name=f"figure{index}",
             position=b.offset,
             scale=(b.scale,) * 3,
-            visible=buffers is not None,
+            visible=False,
             children=[self.outline, self.spin],
         )
         # CircleGeometry lies in XY; turn it -90 deg about X onto the floor.
@@ -212,12 +203,12 @@ class _Cell:
         )
         self.group = _Group(name=f"cell{index}",
                               children=[self.mesh, self.ring, self.label])
-        # The picker's bounding sphere, once, from the corners above (see _EMPTY).
-        self.geometry.exec_three_obj_method("computeBoundingSphere")
         self.state = "normal"
         self.edited = False
         self.text = str(index)
         self.yaw = 0.0
+        if buffers is not None:
+            self.set_buffers(buffers)
 
     def set_yaw(self, yaw: float) -> None:
         """Turn the figure ``yaw`` radians about its vertical axis (+Y), under the spin."""
@@ -236,12 +227,14 @@ class _Cell:
                 self.outline.material = material
                 self.outline.visible = True
 
-    def _place(self, visible: bool | None = None) -> None:
+    def _place(self, visible: bool | None = None, geometry=None) -> None:
         # world = R_y(yaw) (offset + scale * position): the figure turns about its own axis
         b = _EMPTY if self.buffers is None else self.buffers
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         ox, oy, oz = b.offset
         with self.mesh.hold_sync():  # one message (the outline, a child, follows)
+            if geometry is not None:
+                self.mesh.geometry = geometry
             self.mesh.position = (c * ox + s * oz, oy, -s * ox + c * oz)
             self.mesh.quaternion = (0.0, math.sin(self.yaw / 2), 0.0, math.cos(self.yaw / 2))
             self.mesh.scale = (b.scale,) * 3
@@ -265,37 +258,39 @@ class _Cell:
         if not spinning:
             geometry = self._no_geometry
         else:
-            geometry = self.spin_geometry if self._light else self.geometry
+            geometry = self.geometry if self.spin_geometry is None else self.spin_geometry
         if self.spin.geometry is not geometry:
             self.spin.geometry = geometry
 
-    def set_buffers(self, buffers: FigureBuffers, spinning: bool = False) -> None:
-        attributes = self.geometry.attributes
-        old = _EMPTY if self.buffers is None else self.buffers
+    def set_buffers(self, buffers: FigureBuffers, spinning: bool = False) -> list:
+        """Show ``buffers``; returns models for the caller to close now.
+
+        Each figure comes in new geometries (:func:`figure_geometry`): the browser makes
+        them and sends nothing back, where replacing the arrays of existing attributes
+        had it send each attribute's new version (one message up and two status
+        messages down per array, four arrays a figure). The models an update replaces
+        are returned by the update after it, when the browser has long moved on to
+        others: closed with that update's messages, they cost no frame of their own.
+        """
         light = buffers.spin
         if light is None and buffers.level >= SPIN_LEVEL:  # made elsewhere than quantize
             light = spin_index(buffers)
-
-        def vertices():
-            attributes["position"].array = buffers.position
-            attributes["normal"].array = buffers.normal
-
-        def indices():
-            self.geometry.index = _set_array(self.geometry.index, buffers.index)
-            if light is not None:
-                self.spin_geometry.index = _set_array(self.spin_geometry.index, light)
-
-        # Order the messages so no index points past the vertices in between.
-        if len(buffers.position) >= len(old.position):
-            vertices()
-            indices()
-        else:
-            indices()
-            vertices()
-        self._light = light is not None
-        self.show_spin(spinning)
+        old = [] if self.geometry is self._no_geometry else _models(self.geometry)
+        if self.spin_geometry is not None:
+            old += [self.spin_geometry, self.spin_geometry.index]
+        close, self._retired = self._retired, old
+        self.geometry, self.spin_geometry = figure_geometry(buffers, light)
         self.buffers = buffers
-        self._place(visible=True)
+        self._place(visible=True, geometry=self.geometry)
+        if self.outline.visible:
+            self.outline.geometry = self.geometry
+        self.show_spin(spinning)
+        return close
+
+
+def _models(geometry) -> list:
+    """A figure geometry and its attribute models."""
+    return [geometry, geometry.index, *geometry.attributes.values()]
 
 
 def _label_scale(text: str) -> tuple[float, float, float]:

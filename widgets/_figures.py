@@ -179,8 +179,11 @@ class FigureDisplay:
         return nbytes
 
     def _flush(self, pending, progress, total, done) -> int:
-        for index, buffers in pending:
-            self.view.set_figure(index, buffers)
+        # One frame for the burst: drawn as its messages arrive, a burst of 32 figures
+        # took the browser several frames of the whole grid (software WebGL).
+        with self.view.batch():
+            for index, buffers in pending:
+                self.view.set_figure(index, buffers)
         if progress is not None:
             progress(done + len(pending), total)
         return len(pending)

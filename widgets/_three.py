@@ -93,8 +93,9 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
 
     Notes
     -----
-    Geometry is updated by assigning whole new arrays to the existing buffer attributes of
-    a pool of meshes (never element-wise, which pythreejs does not send). Rotation is an
+    Each figure update is a new geometry with new buffer attributes (made once, never
+    changed, so the browser sends nothing back for them) that the cell's mesh then holds;
+    the models it replaced close with the cell's next update. Rotation is an
     ``AnimationAction`` over one ``QuaternionKeyframeTrack`` per cell; its ``time`` is
     ``jslink``-ed to a frame slider so turning runs in the browser without kernel round
     trips.
@@ -282,14 +283,16 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
         self.resize(n)
         for i, b in enumerate(buffers):
             if b is not None:
-                self._cells[i].set_buffers(b, spinning=self._spinning)
+                for model in self._cells[i].set_buffers(b, spinning=self._spinning):
+                    model.close()
 
     def set_figure(self, index: int, buffers: FigureBuffers) -> None:
         """Replace the geometry of figure ``index``."""
         self._check_index(index)
         if not isinstance(buffers, FigureBuffers):
             raise TypeError(f"buffers must be FigureBuffers, got {type(buffers).__name__}")
-        self._cells[index].set_buffers(buffers, spinning=self._spinning)
+        for model in self._cells[index].set_buffers(buffers, spinning=self._spinning):
+            model.close()
         if self._cells[index].width + CELL_GAP > self._cell_width + 1e-9:
             self.set_cell_width(self._cells[index].width + CELL_GAP)  # arms never overlap
 
