@@ -7,8 +7,8 @@ Run::
 Meshes the default genome at 5 mm voxels (rest pose, blend graph on) and prints the
 distances from points on the base mesh to the nearest vertex of the iso-surface and back
 (mean, median, 90th percentile; the head, its face, the neck, shoulders, chest, waist,
-crotch, hands and feet apart), leaving out the armpits, where re-posing the arms tears the
-base mesh.
+crotch, hands, feet, upper arms, forearms, thighs, knees and calves apart), leaving out
+the armpits, where re-posing the arms tears the base mesh.
 """
 
 from __future__ import annotations
@@ -53,7 +53,12 @@ def main(argv):
                     ("chest", (y > 1.15) & (y < 1.40) & (x < 0.16) & (z > 0.0)),
                     ("waist", (y > 0.95) & (y < 1.15) & (x < 0.20)),
                     ("crotch", (y > 0.80) & (y < 0.95) & (x < 0.08) & (z > 0.02)),
-                    ("hands", x > 0.68), ("feet", y < 0.12)):
+                    ("hands", x > 0.68), ("feet", y < 0.12),
+                    ("upper arms", (x > 0.30) & (x < 0.47) & (y > 1.25)),
+                    ("forearms", (x > 0.47) & (x < 0.68) & (y > 1.25)),
+                    ("thighs", (y > 0.56) & (y < 0.80) & (x > 0.03)),
+                    ("knees", (y > 0.40) & (y < 0.56) & (x > 0.03)),
+                    ("calves", (y > 0.12) & (y < 0.40) & (x > 0.03))):
         print(f"  {name}: mean {there[m].mean():.1f} mm, median {np.median(there[m]):.1f}")
     print(f"surface -> base mesh: mean {back.mean():.1f} mm, "
           f"90th percentile {np.percentile(back, 90):.1f}")
