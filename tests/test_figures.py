@@ -33,12 +33,19 @@ def test_only_changed_figures_are_sent_and_progress_counts_them(display, monkeyp
     assert calls == [(0, 1), (1, 1)]
     assert sent == display.view.figure_buffers(4).nbytes
     assert display.view.figure_buffers(1) is before
-    # figures further apart than FLUSH_S go in bursts of 1, 2, 4 (the last one short)
+    # figures further apart than FLUSH_S go in bursts of 1, GROWTH, GROWTH**2 (the last
+    # one short)
     monkeypatch.setattr(_figures, "FLUSH_S", 0.0)
+    monkeypatch.setattr(_figures, "GROWTH", 2)
     calls.clear()
     display.show(humevo.random_genomes(6, rng=5),
                  progress=lambda done, total: calls.append((done, total)))
     assert calls == [(0, 6), (1, 6), (3, 6), (6, 6)]
+    monkeypatch.setattr(_figures, "GROWTH", 4)
+    calls.clear()
+    display.show(humevo.random_genomes(6, rng=6),
+                 progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(0, 6), (1, 6), (5, 6), (6, 6)]
 
 
 def test_a_growing_view_fills_its_first_cells_before_it_makes_the_others(display):

@@ -27,6 +27,10 @@ from ._display import MeshPool, shared_pool
 
 #: Seconds between bursts of figures sent while a generation is meshed (after the first).
 FLUSH_S = 0.25
+#: Each burst after the first holds this many times as many figures as the one before:
+#: the browser draws the whole grid once per burst (at 96 figures on software WebGL some
+#: 150 ms of its CPU a frame), so 96 figures come in four bursts (1, 4, 16, the rest).
+GROWTH = 4
 
 
 def figure_width(genomes, model, pose) -> float:
@@ -162,7 +166,7 @@ class FigureDisplay:
         nbytes = 0
         stream = self.pool.buffers(self._genomes[todo], [levels[i] for i in todo],
                                    self.mesh_options)
-        # The first figure is sent at once, the rest in bursts that double in size and
+        # The first figure is sent at once, the rest in bursts that grow GROWTH-fold and
         # come at most every FLUSH_S: the browser draws the whole grid again after each
         # burst (on software WebGL a frame and a page composite, 60-200 ms of its CPU,
         # taken from the meshing), so a generation costs a few frames, not one a figure.
@@ -172,7 +176,7 @@ class FigureDisplay:
             now = time.monotonic()
             if flushed is None or (len(pending) >= wave and now - flushed >= FLUSH_S):
                 done += self._flush(pending, progress, count, done)
-                pending, flushed, wave = [], now, 2 * wave
+                pending, flushed, wave = [], now, GROWTH * wave
             nbytes += buffers.nbytes
         if pending:
             self._flush(pending, progress, count, done)

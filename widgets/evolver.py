@@ -342,14 +342,15 @@ class Evolver(_EvolverCallbacks, W.VBox):
                 figure_width(genomes, self.run.model, self.pose_picker.value) + CELL_GAP)
             # figures are drawn as they are meshed; the bar counts them
             self.bytes_sent = self.display.show(genomes, progress=self._on_progress)
-            self._order_view()
-            with self.hold_trait_notifications():
-                self.selected = [i for i in marks[0] if i < len(genomes)]
-                self.rejected = [i for i in marks[1] if i < len(genomes)]
-            self._refresh_marks()
+            with self.view.batch():  # order, marks and labels: one frame
+                self._order_view()
+                with self.hold_trait_notifications():
+                    self.selected = [i for i in marks[0] if i < len(genomes)]
+                    self.rejected = [i for i in marks[1] if i < len(genomes)]
+                self._refresh_marks()
+                self._refresh_status()
         finally:
             self.progress.layout.visibility = "hidden"
-        self._refresh_status()
 
     def _order_view(self) -> None:
         """With *Learn my taste* on, lay the figures out by learned preference, best first."""
