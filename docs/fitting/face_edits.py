@@ -9,12 +9,13 @@ hinge, not behind it), become thinner and smaller (about 5 by 2.6 cm visible) an
 closer to the skull: their back edge turns out by 12 degrees, their top by 6. The eyes
 lose the two thin negative balls (eye socket, upper lid) that were thinner than a 5 mm
 voxel and came out as speckles; one wider, shallower carve in front of each eyeball (the
-eye opening) leaves an almond-shaped dip whose lower rim shades. The lips narrow from 4 to
-3.4 cm (their corners had filled the cheeks beside the mouth into a muzzle) and the line
-between them is carved 5 mm tall instead of 3 (a row of voxel-sized notches, "teeth", at
-export). Under the jaw, the front neck balls (the floor of the mouth and the throat) move
-down and back by 1.2 and 0.5 cm, so the jaw's underside turns into the neck at a corner that
-shades, not a fillet. Running it twice changes nothing more.
+eye opening) leaves an almond-shaped dip whose lower rim shades; eyeball and opening are
+22 % larger than the fitted eye, so that at 5 mm voxels they still read as an eye and not as
+a smudge. The lips narrow from 4 to 3.4 cm (their corners had filled the cheeks beside the
+mouth into a muzzle) and the line between them is carved 5 mm tall instead of 3 (a row of
+voxel-sized notches, "teeth", at export). Under the jaw, the front neck balls (the floor of
+the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the jaw's underside turns
+into the neck at a corner that shades, not a fillet. Running it twice changes nothing more.
 """
 
 from __future__ import annotations
@@ -26,10 +27,11 @@ from write_prototype import edit_file
 EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.026, 0.013],
        "rotation_deg": [8.0, -12.0, -6.0], "strength": 0.65}
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
-               "center": [0.033, 1.627, 0.152], "radii": [0.014, 0.006, 0.007],
+               "center": [0.033, 1.627, 0.152], "radii": [0.0171, 0.0073, 0.0085],
                "strength": -0.5}
 DROPPED = ("eye_socket", "upper_lid")
 UPDATES = {
+    "eyeball": {"radii": [0.0177, 0.0104, 0.0152]},
     "mouth_line": {"center": [0.0, 1.552, 0.156], "radii": [0.018, 0.005, 0.009],
                    "strength": -0.3},
     "upper_lip": {"radii": [0.016, 0.0085, 0.011]},
@@ -46,7 +48,9 @@ def edit(doc: dict) -> dict:
         balls[name].update(change)
     doc["metaballs"] = [m for m in doc["metaballs"] if m["name"] not in DROPPED]
     names = [m["name"] for m in doc["metaballs"]]
-    if EYE_OPENING["name"] not in names:
+    if EYE_OPENING["name"] in names:
+        doc["metaballs"][names.index(EYE_OPENING["name"])].update(EYE_OPENING)
+    else:
         doc["metaballs"].insert(names.index("eyeball") + 1, dict(EYE_OPENING))
     return doc
 
