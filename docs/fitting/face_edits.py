@@ -15,7 +15,10 @@ a smudge. The lips narrow from 4 to 3.4 cm (their corners had filled the cheeks 
 mouth into a muzzle) and the line between them is carved 5 mm tall instead of 3 (a row of
 voxel-sized notches, "teeth", at export). Under the jaw, the front neck balls (the floor of
 the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the jaw's underside turns
-into the neck at a corner that shades, not a fillet. Running it twice changes nothing more.
+into the neck at a corner that shades, not a fillet. The nose gets wings (alae) beside a
+tip 2 mm wider, a broad base like the base mesh's (it read as a narrow finger); the
+philtrum's bump, a light speck over the mouth at export, goes. Running it twice changes
+nothing more.
 """
 
 from __future__ import annotations
@@ -29,11 +32,14 @@ EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.026, 0.013],
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
                "center": [0.033, 1.627, 0.152], "radii": [0.0171, 0.0073, 0.0085],
                "strength": -0.5}
-DROPPED = ("eye_socket", "upper_lid")
+NOSE_WING = {"name": "nose_wing", "segment": "head", "mirror": True,
+             "center": [0.0135, 1.585, 0.137], "radii": [0.009, 0.008, 0.010], "strength": 0.45}
+DROPPED = ("eye_socket", "upper_lid", "philtrum")
 UPDATES = {
     "eyeball": {"radii": [0.0177, 0.0104, 0.0152]},
     "mouth_line": {"center": [0.0, 1.552, 0.156], "radii": [0.018, 0.005, 0.009],
                    "strength": -0.3},
+    "nose_tip": {"radii": [0.011, 0.0112, 0.0173]},
     "upper_lip": {"radii": [0.016, 0.0085, 0.011]},
     "lower_lip": {"radii": [0.017, 0.0065, 0.011]},
     "neck_153": {"center": [0.0, 1.528, 0.042], "radii": [0.030, 0.032, 0.040]},
@@ -48,10 +54,12 @@ def edit(doc: dict) -> dict:
         balls[name].update(change)
     doc["metaballs"] = [m for m in doc["metaballs"] if m["name"] not in DROPPED]
     names = [m["name"] for m in doc["metaballs"]]
-    if EYE_OPENING["name"] in names:
-        doc["metaballs"][names.index(EYE_OPENING["name"])].update(EYE_OPENING)
-    else:
-        doc["metaballs"].insert(names.index("eyeball") + 1, dict(EYE_OPENING))
+    for ball, after in ((EYE_OPENING, "eyeball"), (NOSE_WING, "nose_tip")):
+        if ball["name"] in names:
+            doc["metaballs"][names.index(ball["name"])].update(ball)
+        else:
+            doc["metaballs"].insert(names.index(after) + 1, dict(ball))
+            names = [m["name"] for m in doc["metaballs"]]
     return doc
 
 
