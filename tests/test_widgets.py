@@ -729,3 +729,18 @@ def test_in_a_kernel_the_figures_are_drawn_after_the_cell_shows_the_widget():
     evo = asyncio.run(cell())
     assert all(evo.view.figure_buffers(i) is not None for i in range(3))
     np.testing.assert_array_equal(evo.display.genomes, evo.run.ask())
+
+
+def test_a_pick_is_answered_before_the_picker_is_cleared_and_is_not_echoed():
+    # The kernel's answer to a click (the highlight) goes out before the message that
+    # clears the pick, and the pick itself is not echoed back to the browser first.
+    sphere = trimesh.creation.icosphere(subdivisions=1, radius=0.3)
+    arrays = _three.figure_arrays(sphere.vertices, sphere.faces, sphere.vertex_normals)
+    view = _three.PopulationView(width=400, height=300)
+    view.set_figures([arrays, arrays])
+    seen = []
+    view.on_pick(lambda i: seen.append((i, view.picker.object)))
+    view.pick(1)
+    assert seen == [(1, view._cells[1].mesh)] and view.picker.object is None
+    for name in ("object", "point", "face", "distance", "picked", "modifiers"):
+        assert view.picker.trait_metadata(name, "echo_update") is False

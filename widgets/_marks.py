@@ -2,11 +2,33 @@
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable, Sequence
 
+import pythreejs as p3
+
 from ._cell import EDITED_LABEL_COLOR, LABEL_COLOR, STATES, _label_scale
 from ._layout import DRAG_WINDOW_S
+
+
+def _quiet_picker():
+    """``Picker`` whose pick results the kernel does not echo back to the browser.
+
+    ipywidgets answers every change the browser sends with an echo of it; for a click
+    that is the pick (point, face, object, ...) sent back before the kernel's answer,
+    the highlight, and one more message for the browser to take in before it.
+    """
+    traits = {}
+    for name in ("distance", "point", "instanceId", "face", "faceNormal", "faceVertices",
+                 "index", "faceIndex", "modifiers", "object", "picked", "uv", "indices"):
+        trait = copy.copy(p3.Picker.class_traits()[name])
+        trait.metadata = {**trait.metadata, "echo_update": False}
+        traits[name] = trait
+    return type("Picker", (p3.Picker,), {**traits, "__doc__": p3.Picker.__doc__})
+
+
+_Picker = _quiet_picker()
 
 
 class _MarksMixin:
@@ -89,13 +111,15 @@ class _MarksMixin:
             return
         dragged = time.monotonic() - self._camera_moved_at < DRAG_WINDOW_S
         index = self._by_model.get(change["new"].model_id)
-        # Clear the pick so that clicking the same figure again is a new change.
-        self._resetting = True
         try:
-            self.picker.object = None
+            if not (dragged or index is None or index >= self._count):
+                for callback in self._pick_callbacks:
+                    callback(index)
         finally:
-            self._resetting = False
-        if dragged or index is None or index >= self._count:
-            return
-        for callback in self._pick_callbacks:
-            callback(index)
+            # Clear the pick so that clicking the same figure again is a new change:
+            # after the callbacks, so that their answer (the highlight) goes out first.
+            self._resetting = True
+            try:
+                self.picker.object = None
+            finally:
+                self._resetting = False

@@ -73,7 +73,7 @@ from ._layout import (  # noqa: F401 - names that lived here, imported back
     look_at_quaternion,
     spin_quaternions,
 )
-from ._marks import _MarksMixin
+from ._marks import _MarksMixin, _Picker
 from ._spin import _SpinMixin
 
 #: Cells a growing view makes (and lets its caller fill) before the rest.
@@ -174,7 +174,7 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
             maxAzimuthAngle=math.radians(MAX_AZIMUTH_DEG),
             minPolarAngle=math.radians(POLAR_RANGE_DEG[0]),
             maxPolarAngle=math.radians(POLAR_RANGE_DEG[1]))
-        self.picker = p3.Picker(controlling=self.root, event="click")
+        self.picker = _Picker(controlling=self.root, event="click")
         # The browser fires "click" after an orbit drag too; the camera moving in the
         # browser just before a pick tells a drag from a click (a click leaves it still).
         self._camera_moved_at = -math.inf
