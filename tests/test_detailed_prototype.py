@@ -115,6 +115,19 @@ def test_random_detailed_figures_are_closed(model):
         assert tm.volume > 0.03
 
 
+def test_high_level_extremes_are_one_closed_genus_0_piece_at_export_in_a_pose(model):
+    # the blind judge's figures: the ten ends of the high-level genes, meshed as it meshes
+    # them; fine features (the line between the lips) can open a tunnel at one end only
+    ends = [{gene: end} for gene in ("weight", "height", "muscle", "age", "gender")
+            for end in (0.0, 1.0)]
+    genomes = np.stack([humevo.genome_from_mapping(e) for e in ends])
+    meshes = humevo.mesh(genomes, model=model, resolution="export", pose="a-pose")
+    for e, m in zip(ends, meshes, strict=True):
+        tm = m.to_trimesh()
+        assert tm.is_watertight, e
+        assert (tm.euler_number, len(tm.split(only_watertight=False))) == (2, 1), e
+
+
 def test_arm_span_is_about_the_stature(model, export_mesh):
     # at export: at preview a fingertip thinner than a voxel is a speck, and dropped
     m, _ = export_mesh
