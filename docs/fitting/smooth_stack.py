@@ -8,15 +8,17 @@ Run::
 
 A stack fitted ball by ball (``fit_region.py``) follows the base mesh closely, but its
 spacing and radii jump from ball to ball, and the surface they sum to swells and dips
-every few centimetres: shaded, horizontal bands. Here the stack is ``--count`` balls
+every few centimetres: shaded, bands across the limb. Here the stack is ``--count`` balls
 evenly spaced on the line through its first and last centres, whose centres bow off that
-line by a quadratic in the stack's length t (0 to 1), whose girth radii (x and z, in the
-balls' own frame) are exp of a cubic in t and whose length radius is one value, at least
-``--length`` (metres). Those few coefficients (and the centres and radii of the segment's
-other balls, as in ``fit_region.py``) are fitted by least squares of the blended field to
-the base mesh inside ``--box`` (``fit_region.py``'s targets and loss), the ``--hold``
-segments adding their field. The new balls keep the first ball's segment, group,
-rotation and strength and are named by the stack's name and their height in cm.
+line by a quadratic in the stack's length t (0 to 1), whose radii across the stack are exp
+of a cubic in t and whose radius along it (the world axis along which its ends differ
+most; the balls' own rotations are small) is one value, at least ``--length`` (metres).
+Those few coefficients (and the centres and radii of the segment's other balls but those
+named in ``--keep``, as in ``fit_region.py``) are fitted by least squares of the blended
+field to the base mesh inside ``--box`` (y from, y to, largest |x|) and beyond ``--xmin``
+(|x|), with ``fit_region.py``'s targets and loss, the ``--hold`` segments adding their
+field. The new balls keep the first ball's segment, group, rotation and strength and are
+named by the stack's name and their place along that axis in cm.
 """
 
 from __future__ import annotations
@@ -41,6 +43,12 @@ def _basis(t, degree):
     return np.stack([t ** k for k in range(degree + 1)], axis=1)
 
 
+def _axes(ends):
+    """The stack's main axis (0, 1 or 2: where its ends differ most) and the other two."""
+    along = int(np.argmax(np.abs(ends[1] - ends[0])))
+    return along, [k for k in range(3) if k != along]
+
+
 def seed_stack(balls, count, length):
     """Coefficients of the smooth stack closest to ``balls`` (dicts with centre and radii).
 
@@ -48,8 +56,9 @@ def seed_stack(balls, count, length):
     -------
     ends : ndarray of shape (2, 3)
     coef : dict
-        ``bow`` (2, 2): the x and z bow off the line times t(1 - t) and t^2(1 - t);
-        ``girth`` (2, DEGREE + 1): log x and z radii; ``length``: log length radius.
+        ``bow`` (2, 2): the bow off the line along the two axes across the stack, times
+        t(1 - t) and t^2(1 - t); ``girth`` (2, DEGREE + 1): log radii across the stack;
+        ``length``: log radius along it.
     """
     c = np.array([b["center"] for b in balls])
     r = np.array([b["radii"] for b in balls])
@@ -57,21 +66,22 @@ def seed_stack(balls, count, length):
     t = (c - ends[0]) @ (ends[1] - ends[0]) / np.sum((ends[1] - ends[0]) ** 2)
     off = c - (ends[0] + np.outer(t, ends[1] - ends[0]))
     bow_basis = np.stack([t * (1 - t), t * t * (1 - t)], axis=1)
-    bow = np.linalg.lstsq(bow_basis, off[:, [0, 2]], rcond=None)[0].T
-    girth = np.linalg.lstsq(_basis(t, DEGREE), np.log(r[:, [0, 2]]), rcond=None)[0].T
+    along, across = _axes(ends)
+    bow = np.linalg.lstsq(bow_basis, off[:, across], rcond=None)[0].T
+    girth = np.linalg.lstsq(_basis(t, DEGREE), np.log(r[:, across]), rcond=None)[0].T
     return ends, {"bow": bow, "girth": girth,
-                  "length": np.log(max(length, float(np.exp(np.log(r[:, 1]).mean()))))}
+                  "length": np.log(max(length, float(np.exp(np.log(r[:, along]).mean()))))}
 
 
 def stack_balls(ends, coef, count):
     """Centres (count, 3) and radii (count, 3) of the stack at evenly spaced t."""
     t = np.linspace(0.0, 1.0, count)
     centres = ends[0] + np.outer(t, ends[1] - ends[0])
-    bow = np.stack([t * (1 - t), t * t * (1 - t)], axis=1) @ coef["bow"].T
-    centres[:, 0] += bow[:, 0]
-    centres[:, 2] += bow[:, 1]
-    g = np.exp(_basis(t, DEGREE) @ coef["girth"].T)
-    radii = np.stack([g[:, 0], np.full(count, np.exp(coef["length"])), g[:, 1]], axis=1)
+    along, across = _axes(ends)
+    centres[:, across] += np.stack([t * (1 - t), t * t * (1 - t)], axis=1) @ coef["bow"].T
+    radii = np.empty((count, 3))
+    radii[:, across] = np.exp(_basis(t, DEGREE) @ coef["girth"].T)
+    radii[:, along] = np.exp(coef["length"])
     return centres, radii
 
 
@@ -84,17 +94,18 @@ def _unpack(p):
             "length": p[-1]}
 
 
-def _jacobian(count):
+def _jacobian(ends, count):
     """d(centres, log radii) / d(coefficients) of the stack: a constant matrix."""
+    along, (a, b) = _axes(ends)
     t = np.linspace(0.0, 1.0, count)
     n_p = 4 + 2 * (DEGREE + 1) + 1
     jc, jr = np.zeros((count, 3, n_p)), np.zeros((count, 3, n_p))
     b1, b2 = t * (1 - t), t * t * (1 - t)
-    jc[:, 0, 0], jc[:, 0, 1], jc[:, 2, 2], jc[:, 2, 3] = b1, b2, b1, b2
+    jc[:, a, 0], jc[:, a, 1], jc[:, b, 2], jc[:, b, 3] = b1, b2, b1, b2
     basis = _basis(t, DEGREE)
-    jr[:, 0, 4:4 + DEGREE + 1] = basis
-    jr[:, 2, 4 + DEGREE + 1:4 + 2 * (DEGREE + 1)] = basis
-    jr[:, 1, -1] = 1.0
+    jr[:, a, 4:4 + DEGREE + 1] = basis
+    jr[:, b, 4 + DEGREE + 1:4 + 2 * (DEGREE + 1)] = basis
+    jr[:, along, -1] = 1.0
     return jc, jr
 
 
@@ -109,16 +120,17 @@ def replace_stack(doc, names, ends, coef, count):
     new = []
     for c, r in zip(centres, radii, strict=True):
         ball = {k: v for k, v in first.items() if k not in ("name", "center", "radii")}
-        new.append({"name": f"{prefix}_{round(c[1] * 100)}", **ball,
+        new.append({"name": f"{prefix}_{round(abs(c[_axes(ends)[0]]) * 100)}", **ball,
                     "center": [round(float(v), 4) for v in c],
                     "radii": [round(float(v), 4) for v in r]})
     if len({b["name"] for b in new}) != count:
-        raise ValueError(f"--count {count} puts two balls within 1 cm of height")
+        raise ValueError(f"--count {count} puts two balls within 1 cm of each other")
     out["metaballs"][at:at] = new
     return out
 
 
-def fit(doc, posed, names, count, segment_hold, box, length, iterations=80, seed=0):
+def fit(doc, posed, names, count, segment_hold, box, length, keep=(), xmin=0.0, iterations=80,
+        seed=0):
     """``doc`` with the stack ``names`` made smooth and fitted, and the final loss."""
     by_name = {m["name"]: m for m in doc["metaballs"]}
     missing = [n for n in names if n not in by_name]
@@ -130,15 +142,17 @@ def fit(doc, posed, names, count, segment_hold, box, length, iterations=80, seed
     stack_names = [m["name"] for m in work["metaballs"]
                    if m["name"].startswith(names[0].rsplit("_", 1)[0] + "_")
                    and m["segment"] == segment]
-    region = Region(work, [segment], segment_hold, {})
+    region = Region(work, [segment], segment_hold, {}, keep=keep)
     data = targets(posed, box, np.random.default_rng(seed))
+    beyond = np.abs(data[0][:, 0]) >= xmin
+    data = tuple(a[beyond] for a in data)
     balls, nb = region.balls, len(region.balls)
     index = {b["name"]: i for i, b in enumerate(balls)}
     stack = np.array([index[n] for n in stack_names])
     free = [i for i, b in enumerate(balls) if not b["held"] and i not in set(stack)]
     theta0 = np.concatenate([np.array([b["center"] for b in balls]).ravel(),
                              np.log(np.array([b["radii"] for b in balls])).ravel()])
-    jc, jr = _jacobian(count)
+    jc, jr = _jacobian(ends, count)
     p0 = _pack(coef)
     base = theta0.copy()
 
@@ -200,6 +214,8 @@ def main(argv=None):
     ap.add_argument("--hold", default="", help="comma-separated segments that add field only")
     ap.add_argument("--box", nargs=3, type=float, required=True, metavar=("YLO", "YHI", "XMAX"))
     ap.add_argument("--length", type=float, default=0.0, help="least length radius, metres")
+    ap.add_argument("--keep", default="", help="comma-separated balls of the segment that stay")
+    ap.add_argument("--xmin", type=float, default=0.0, help="least |x| of the targets, metres")
     args = ap.parse_args(argv)
     if args.count < 2:
         ap.error(f"--count must be at least 2, got {args.count}")
@@ -208,7 +224,8 @@ def main(argv=None):
     start = time.time()
     try:
         out, value = fit(doc, posed, args.stack.split(","), args.count,
-                         [s for s in args.hold.split(",") if s], args.box, args.length)
+                         [s for s in args.hold.split(",") if s], args.box, args.length,
+                         keep=[s for s in args.keep.split(",") if s], xmin=args.xmin)
     except ValueError as err:
         ap.exit(2, f"smooth_stack.py: {err}\n")
     print(f"loss {value:.2f} ({time.time() - start:.0f} s)")
