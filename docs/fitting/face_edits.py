@@ -12,15 +12,16 @@ speckles; one wider, shallower carve in front of each eyeball (the eye opening) 
 almond-shaped dip whose lower rim shades. Eyeball and opening are 22 % larger than the fitted
 eye (the opening 40 % taller), so that at 5 mm voxels they still read as an eye and not as a
 smudge, and the eyeball sits 3 mm further forward than fitted (else a squint in a sunken
-socket). The lips narrow from 4 to 3.4 cm (their corners had filled the cheeks beside the mouth
-into a muzzle); the line between them, 4.8 cm long, is carved 5 mm tall instead of 3 (a row of
-voxel-sized notches, "teeth", at export), its centre 3 mm in front of the lips' surface (3 mm
-deeper, and the weak end's thinner neck opens a tunnel under it). Under the jaw, the front neck
-balls (the floor of the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the
-jaw's underside turns into the neck at a corner that shades, not a fillet. The nose gets wings
-(alae) beside a tip 2 mm wider, a broad base like the base mesh's (it read as a narrow finger);
-the philtrum's bump, a light speck over the mouth at export, goes. Running it twice changes
-nothing more.
+socket). The upper lip narrows from 3.8 to 3.2 cm (its corners had filled the cheeks beside the
+mouth into a muzzle); the lower lip, 3.8 cm, stands 2.5 mm further forward and 2 mm taller, so
+that it catches the light under a shaded line, as the base mesh's does. The line between them,
+4.8 cm long, is carved 6 mm tall instead of 3 (a row of voxel-sized notches, "teeth", at
+export) and weaker, its centre in front of the lips (carved deeper, it opens a tunnel under the
+weak end's thinner mouth). Under the jaw, the front neck balls (the floor of the mouth and the
+throat) move down and back by 1.2 and 0.5 cm, so the jaw's underside turns into the neck at a
+corner that shades, not a fillet. The nose gets wings (alae) beside a tip 2 mm wider, a broad
+base like the base mesh's (it read as a narrow finger); the philtrum's bump, a light speck over
+the mouth at export, goes. Running it twice changes nothing more.
 """
 
 from __future__ import annotations
@@ -39,11 +40,11 @@ NOSE_WING = {"name": "nose_wing", "segment": "head", "mirror": True,
 DROPPED = ("eye_socket", "upper_lid", "philtrum")
 UPDATES = {
     "eyeball": {"center": [0.034, 1.627, 0.134], "radii": [0.0177, 0.0104, 0.0152]},
-    "mouth_line": {"center": [0.0, 1.552, 0.159], "radii": [0.024, 0.005, 0.009],
-                   "strength": -0.3},
+    "mouth_line": {"center": [0.0, 1.552, 0.160], "radii": [0.024, 0.006, 0.008],
+                   "strength": -0.25},
     "nose_tip": {"radii": [0.011, 0.0112, 0.0173]},
     "upper_lip": {"radii": [0.016, 0.0085, 0.011]},
-    "lower_lip": {"radii": [0.017, 0.0065, 0.011]},
+    "lower_lip": {"center": [0.0, 1.5435, 0.148], "radii": [0.019, 0.0075, 0.011]},
     "neck_153": {"center": [0.0, 1.528, 0.042], "radii": [0.030, 0.032, 0.040]},
     "throat": {"center": [0.0, 1.480, 0.038], "radii": [0.024, 0.036, 0.0175]},
 }
