@@ -192,7 +192,7 @@ _bench_sent = []
 for _i, _now in enumerate(_bench_after):
     _was = _bench_before[_i] if _i < len(_bench_before) else (None,) * 4
     _bench_sent += [int(a.nbytes) for a, b in zip(_now, _was) if a is not b and a is not None
-                    and (a is not _now[3] or evo.view._cells[_i].spin.geometry
+                    and (a is not _now[3] or getattr(evo.view._cells[_i].spin, 'geometry', 0)
                          is evo.view._cells[_i].spin_geometry)]
 print(evo.run.generation, _bench_sent)
 """

@@ -481,8 +481,9 @@ def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     view = _three.PopulationView(width=400, height=300)
     view.set_figures([near, far])
     a, b = view._cells
-    # while still the spin meshes hold nothing (no second relay of every buffer update)
-    assert a.spin.geometry is b.spin.geometry is view._no_geometry
+    # the spin meshes are made when the population first spins, and while still they
+    # hold nothing (no second relay of every buffer update)
+    assert a.spin is None and b.spin is None
     assert b.spin_geometry.attributes["position"] is b.geometry.attributes["position"]
     np.testing.assert_array_equal(b.spin_geometry.index.array, light)
     still = [m.visible for m in view._materials.values()]
@@ -503,6 +504,23 @@ def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     assert picked == [1]
     view.set_states(["normal", "rejected"])
     assert b.spin.material is view._spin_materials["rejected"]
+
+
+def test_the_floor_disc_is_made_when_a_figure_is_first_edited():
+    sphere = trimesh.creation.icosphere(subdivisions=1, radius=0.3)
+    arrays = _three.figure_arrays(sphere.vertices, sphere.faces, sphere.vertex_normals)
+    view = _three.PopulationView(width=400, height=300)
+    view.set_figures([arrays, arrays])
+    a, b = view._cells
+    assert a.ring is None and b.ring is None and len(b.group.children) == 2
+    view.set_states(["normal", "selected"], edited=[1])
+    assert a.ring is None and b.ring.visible and b.ring in b.group.children
+    view.set_states(["normal", "selected"])
+    assert not b.ring.visible and view.edited() == []
+    picked = []
+    view.on_pick(picked.append)
+    view.picker.object = b.ring  # a click on the disc picks its figure
+    assert picked == [1]
 
 
 def test_guidance_slider_steers_breeding_and_explains_taste():

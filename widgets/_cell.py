@@ -139,8 +139,11 @@ class _Cell:
 
     def __init__(self, index: int, buffers: FigureBuffers | None, materials: dict,
                  ring_geometry, ring_materials, outlines: dict, no_geometry=None,
-                 spin_materials: dict | None = None):
+                 spin_materials: dict | None = None, registry: dict | None = None):
         b = _EMPTY if buffers is None else buffers
+        self.index = index
+        #: model id -> cell index of every part a click can hit (the view's picking map)
+        self._registry = {} if registry is None else registry
         # Until its figure arrives the cell holds ``no_geometry`` (shared by every cell);
         # each figure then comes in geometries of its own (see set_buffers).
         self._no_geometry = no_geometry if no_geometry is not None else _no_geometry()
@@ -164,11 +167,11 @@ class _Cell:
         # What is drawn while the population spins (see SPIN_LEVEL): the figure's own
         # geometry, or for a small figure a lighter index over its vertices. Its
         # materials are shown only while spinning, the figure mesh's only while still.
-        # While still it holds ``no_geometry``: two holders of the figure's geometry
-        # made two relays of every change in the browser.
-        spin_materials = spin_materials or materials
-        self.spin = _Mesh(geometry=self._no_geometry, material=spin_materials["normal"],
-                          frustumCulled=False, name=f"spin{index}")
+        # Made when the population first spins (see show_spin), and while still it holds
+        # ``no_geometry``: two holders of the figure's geometry made two relays of every
+        # change in the browser.
+        self._spin_materials = spin_materials or materials
+        self.spin = None
         self.mesh = _Mesh(
             geometry=self._no_geometry,
             material=materials["normal"],
@@ -177,18 +180,13 @@ class _Cell:
             position=b.offset,
             scale=(b.scale,) * 3,
             visible=False,
-            children=[self.outline, self.spin],
+            children=[self.outline],
         )
-        # CircleGeometry lies in XY; turn it -90 deg about X onto the floor.
-        s = math.sqrt(0.5)
-        self.ring = _Mesh(
-            geometry=ring_geometry,
-            material=ring_materials["edited"],
-            quaternion=(-s, 0.0, 0.0, s),
-            position=(0.0, 0.005, 0.0),
-            visible=False,
-            name=f"ring{index}",
-        )
+        # The floor disc of an edited figure, made when the figure is first edited: the
+        # browser makes every model it is sent before it draws any, and each mesh it
+        # makes sends the kernel a message back.
+        self._ring_parts = (ring_geometry, ring_materials["edited"])
+        self.ring = None
         # Linear filtering without mipmaps: three.js then takes the text canvas as it is
         # (no "not power of two" warning, no resampling); squareTexture off keeps the
         # glyph height the same for every number.
@@ -201,8 +199,9 @@ class _Cell:
             scale=_label_scale(str(index)),
             name=f"label{index}",
         )
-        self.group = _Group(name=f"cell{index}",
-                              children=[self.mesh, self.ring, self.label])
+        self.group = _Group(name=f"cell{index}", children=[self.mesh, self.label])
+        for part in (self.mesh, self.outline, self.label):
+            self._registry[part.model_id] = index
         self.state = "normal"
         self.edited = False
         self.text = str(index)
@@ -253,13 +252,39 @@ class _Cell:
     def level(self) -> int | None:
         return None if self.buffers is None else self.buffers.level
 
+    def set_edited(self, edited: bool) -> None:
+        """Show (``True``) or hide the floor disc; the disc is made when first shown."""
+        if edited and self.ring is None:
+            # CircleGeometry lies in XY; turn it -90 deg about X onto the floor.
+            s = math.sqrt(0.5)
+            geometry, material = self._ring_parts
+            self.ring = _Mesh(geometry=geometry, material=material,
+                              quaternion=(-s, 0.0, 0.0, s), position=(0.0, 0.005, 0.0),
+                              name=f"ring{self.index}")
+            self._registry[self.ring.model_id] = self.index
+            self.group.children = (*self.group.children, self.ring)
+        elif self.ring is not None:
+            self.ring.visible = edited
+
+    def set_materials(self, state: str, material) -> None:
+        """Draw the figure in ``material`` (and its spin in the spin look of ``state``)."""
+        self.mesh.material = material
+        if self.spin is not None:
+            self.spin.material = self._spin_materials[state]
+
     def show_spin(self, spinning: bool) -> None:
         """Give the spin mesh what it draws while spinning, or nothing while still."""
         if not spinning:
-            geometry = self._no_geometry
-        else:
-            geometry = self.geometry if self.spin_geometry is None else self.spin_geometry
-        if self.spin.geometry is not geometry:
+            if self.spin is not None and self.spin.geometry is not self._no_geometry:
+                self.spin.geometry = self._no_geometry
+            return
+        geometry = self.geometry if self.spin_geometry is None else self.spin_geometry
+        if self.spin is None:
+            self.spin = _Mesh(geometry=geometry, material=self._spin_materials[self.state],
+                              frustumCulled=False, name=f"spin{self.index}")
+            self._registry[self.spin.model_id] = self.index
+            self.mesh.children = (*self.mesh.children, self.spin)
+        elif self.spin.geometry is not geometry:
             self.spin.geometry = geometry
 
     def set_buffers(self, buffers: FigureBuffers, spinning: bool = False) -> list:

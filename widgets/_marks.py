@@ -62,12 +62,12 @@ class _MarksMixin:
             else:
                 is_edited = i in edited
             if is_edited != cell.edited:
-                cell.ring.visible = cell.edited = is_edited
+                cell.set_edited(is_edited)
+                cell.edited = is_edited
                 cell.texture.color = EDITED_LABEL_COLOR if is_edited else LABEL_COLOR
             if state == cell.state:
                 continue
-            cell.mesh.material = self._materials[state]
-            cell.spin.material = self._spin_materials[state]
+            cell.set_materials(state, self._materials[state])
             cell.set_outline(self._outlines.get(state))
             cell.state = state
 

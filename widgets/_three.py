@@ -253,12 +253,9 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
         """Make cells up to ``n`` (none are removed) and put them in the scene."""
         old = len(self._cells)
         for i in range(old, n):
-            cell = _Cell(i, None, self._materials, self._ring_geometry,
-                         self._ring_materials, self._outlines, self._no_geometry,
-                         self._spin_materials)
-            self._cells.append(cell)
-            for part in (cell.mesh, cell.outline, cell.spin, cell.ring, cell.label):
-                self._by_model[part.model_id] = i
+            self._cells.append(_Cell(i, None, self._materials, self._ring_geometry,
+                                     self._ring_materials, self._outlines, self._no_geometry,
+                                     self._spin_materials, registry=self._by_model))
         if n > old:
             self.root.children = tuple(c.group for c in self._cells)
 
