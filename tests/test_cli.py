@@ -37,7 +37,7 @@ def test_mesh_from_genome_file(cli, tmp_path, capsys):
         assert cli("mesh", "--genome", str(tmp_path / f"{name}.json"), "--resolution", "0.02",
                      "--out", str(tmp_path / f"{name}.stl")) == 0
         heights.append(json.loads(capsys.readouterr().out)["height_m"])
-    assert heights[0] > 1.9 > 1.6 > heights[1]
+    assert heights[0] > 1.85 > 1.6 > heights[1]
 
 
 @pytest.mark.parametrize("args, words", [

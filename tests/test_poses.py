@@ -62,18 +62,24 @@ def test_named_poses_exist_and_rest_is_the_prototype():
     assert b.symmetric
 
 
-def arm_angle_below_horizontal(bodies, model, side="l_"):
+def arm_angle_below_horizontal(bodies, model, side="l_", end="wrist"):
     j = bodies.joints[0]
     sh = j[model.joint_names.index(side + "shoulder")]
-    wr = j[model.joint_names.index(side + "wrist")]
+    wr = j[model.joint_names.index(side + end)]
     d = wr - sh
     return np.degrees(np.arctan2(-d[1], np.hypot(d[0], d[2])))
 
 
-def test_a_pose_lowers_both_arms_45_degrees_and_keeps_symmetry():
+def test_a_pose_lowers_both_arms_45_degrees_bends_the_elbows_and_keeps_symmetry():
     b = place(humevo.default_genome(), prototype="paper", pose="a-pose")
-    assert arm_angle_below_horizontal(b, PAPER) == pytest.approx(45, abs=0.5)
-    assert arm_angle_below_horizontal(b, PAPER, "r_") == pytest.approx(45, abs=0.5)
+    j = {n: b.joints[0, k] for k, n in enumerate(PAPER.joint_names)}
+    for side in ("l_", "r_"):
+        assert arm_angle_below_horizontal(b, PAPER, side, "elbow") == pytest.approx(45, abs=0.5)
+        upper = j[side + "elbow"] - j[side + "shoulder"]
+        fore = j[side + "wrist"] - j[side + "elbow"]
+        cos = upper @ fore / np.linalg.norm(upper) / np.linalg.norm(fore)
+        assert np.degrees(np.arccos(cos)) == pytest.approx(25, abs=0.5)
+        assert fore[2] > 0.05  # forward, as MakeHuman's base mesh holds them
     assert b.symmetric
 
 
