@@ -9,19 +9,20 @@ not behind it), become thinner and smaller (about 5 by 2.6 cm visible) and lie c
 skull: their back edge turns out by 12 degrees, their top by 6. The eyes lose the two thin
 negative balls (eye socket, upper lid) that were thinner than a 5 mm voxel and came out as
 speckles; one wider, shallower carve in front of each eyeball (the eye opening) leaves an
-almond-shaped dip whose lower rim shades. Eyeball and opening are 22 % larger than the fitted
-eye (the opening 40 % taller), so that at 5 mm voxels they still read as an eye and not as a
-smudge, and the eyeball sits 3 mm further forward than fitted (else a squint in a sunken
-socket). The upper lip narrows from 3.8 to 3.2 cm (its corners had filled the cheeks beside the
-mouth into a muzzle); the lower lip, 3.8 cm, stands 2.5 mm further forward and 2 mm taller, so
-that it catches the light under a shaded line, as the base mesh's does. The line between them,
-4.8 cm long, is carved 6 mm tall instead of 3 (a row of voxel-sized notches, "teeth", at
-export) and weaker, its centre in front of the lips (carved deeper, it opens a tunnel under the
-weak end's thinner mouth). Under the jaw, the front neck balls (the floor of the mouth and the
-throat) move down and back by 1.2 and 0.5 cm, so the jaw's underside turns into the neck at a
-corner that shades, not a fillet. The nose gets wings (alae) beside a tip 2 mm wider, a broad
-base like the base mesh's (it read as a narrow finger); the philtrum's bump, a light speck over
-the mouth at export, goes. Running it twice changes nothing more.
+almond-shaped dip whose lower rim shades. Eyeball and opening are as wide as the fitted eye but
+22 % taller and deeper (the opening 40 % taller), so that at 5 mm voxels they still read as an
+eye and not as a smudge (wider, they read as heavy lids), and the eyeball sits 3 mm further
+forward than fitted (else a squint in a sunken socket). The upper lip narrows from 3.8 to 3.2
+cm (its corners had filled the cheeks beside the mouth into a muzzle); the lower lip, 3.8 cm,
+stands 2.5 mm further forward and 2 mm taller, so that it catches the light under a shaded
+line, as the base mesh's does. The line between them, 4.8 cm long, is carved 6 mm tall instead
+of 3 (a row of voxel-sized notches, "teeth", at export) and weaker, its centre in front of the
+lips (carved deeper, it opens a tunnel under the weak end's thinner mouth). Under the jaw, the
+front neck balls (the floor of the mouth and the throat) move down and back by 1.2 and 0.5 cm,
+so the jaw's underside turns into the neck at a corner that shades, not a fillet. The nose gets
+wings (alae) beside a tip 2 mm wider, a broad base like the base mesh's (it read as a narrow
+finger); the philtrum's bump, a light speck over the mouth at export, goes. Running it twice
+changes nothing more.
 """
 
 from __future__ import annotations
@@ -33,13 +34,13 @@ from write_prototype import edit_file
 EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.026, 0.013],
        "rotation_deg": [8.0, -12.0, -6.0], "strength": 0.65}
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
-               "center": [0.033, 1.627, 0.152], "radii": [0.0171, 0.0085, 0.0085],
+               "center": [0.034, 1.626, 0.152], "radii": [0.0140, 0.0085, 0.0085],
                "strength": -0.5}
 NOSE_WING = {"name": "nose_wing", "segment": "head", "mirror": True,
              "center": [0.0135, 1.585, 0.137], "radii": [0.009, 0.008, 0.010], "strength": 0.45}
 DROPPED = ("eye_socket", "upper_lid", "philtrum")
 UPDATES = {
-    "eyeball": {"center": [0.034, 1.627, 0.134], "radii": [0.0177, 0.0104, 0.0152]},
+    "eyeball": {"center": [0.034, 1.627, 0.134], "radii": [0.0150, 0.0104, 0.0152]},
     "mouth_line": {"center": [0.0, 1.552, 0.160], "radii": [0.024, 0.006, 0.008],
                    "strength": -0.25},
     "nose_tip": {"radii": [0.011, 0.0112, 0.0173]},
