@@ -272,16 +272,24 @@ DISTINCT_JS = """async (seconds) => {
 }"""
 
 
+def _is_comm_msg(payload) -> bool:
+    """A widget message from the page to the kernel (not the benchmark's own requests)."""
+    head = payload[:800] if isinstance(payload, str) else bytes(payload[:800]).decode("latin1")
+    return '"msg_type":"comm_msg"' in head.replace(" ", "")
+
+
 def _median(values):
     good = [v for v in values if v is not None and v >= 0]
     return round(statistics.median(good), 1) if good else None
 
 
-def _generation(page, size: int, timeout: float = 60.0) -> tuple[float, float]:
-    """Click "Make next generation"; ms until its last (and first) new geometry was drawn."""
+def _generation(page, size: int, timeout: float = 60.0) -> tuple[float, float, int]:
+    """Click "Make next generation"; ms until its last (and first) new geometry was drawn,
+    and the page's console.debug lines in between."""
     start = int(L.kernel_exec(page, "print(evo.run.generation)").strip())
     L.kernel_exec(page, ARRAYS_PY)
     page.evaluate(ARM_JS)
+    lines = page.evaluate("window.__debugLines")
     page.get_by_role("button", name="Make next generation").click()
     deadline = time.monotonic() + timeout
     while True:  # the kernel answers once the click's callback has finished
@@ -295,7 +303,7 @@ def _generation(page, size: int, timeout: float = 60.0) -> tuple[float, float]:
     result = page.evaluate(DRAWN_JS, [want, timeout * 1000])
     if result["drawn"] < 0:
         raise TimeoutError(f"{result['missing']} buffers were sent but never drawn")
-    return result["drawn"], result["first"]
+    return result["drawn"], result["first"], page.evaluate("window.__debugLines") - lines
 
 
 def _layout(page, size: int, box: dict):
@@ -358,13 +366,19 @@ def _live_edit(page, moves: int) -> list[float]:
 #: harness sees.
 DROP_DEBUG_JS = "console.debug = () => {};"
 
+#: Counts the page's console.debug calls (added after DROP_DEBUG_JS, so it counts either
+#: way): the changes pythreejs relayed up the scene graph, one line each.
+COUNT_DEBUG_JS = """(() => { window.__debugLines = 0; const debug = console.debug;
+  console.debug = function (...args) { window.__debugLines += 1; return debug.apply(this, args); };
+})();"""
+
 
 def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
           drop_debug: bool = False) -> dict:
     root = Path(tempfile.mkdtemp(prefix=f"humevo-bench-{size}-"))
     L.write_notebook(root / "bench.ipynb", [
         f"from humevo.widgets import Evolver\nevo = Evolver(population={size}, seed=1)\nevo"])
-    received = [0]
+    received, sent = [0], [0]
     errors: list[str] = []
     with L.Lab(root) as lab:
         browser = L.launch_browser(playwright)
@@ -373,12 +387,15 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
             page.add_init_script(UPLOAD_HOOK)
             if drop_debug:
                 page.add_init_script(DROP_DEBUG_JS)
+            page.add_init_script(COUNT_DEBUG_JS)
             page.add_init_script(FIRST_VISIBLE_HOOK.replace(
                 "BG", json.dumps([int(v) for v in L.background_rgb()])))
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-            page.on("websocket", lambda ws: ws.on(
-                "framereceived", lambda payload: received.__setitem__(
-                    0, received[0] + len(payload))))
+            page.on("websocket", lambda ws: (
+                ws.on("framereceived", lambda payload: received.__setitem__(
+                    0, received[0] + len(payload))),
+                ws.on("framesent", lambda payload: sent.__setitem__(
+                    0, sent[0] + _is_comm_msg(payload)))))
             L.open_notebook(page, lab, "bench.ipynb")
             page.evaluate("window.jupyterapp.commands.execute('application:toggle-left-area')")
             # a warm kernel: the cell's imports are loaded before the clock starts
@@ -419,15 +436,18 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
             page.locator(".jupyter-threejs canvas").first.screenshot(
                 path=str(shots / f"bench-{size}-population.png"))
 
-            generation_ms, first_ms, ws_bytes = [], [], []
+            generation_ms, first_ms, ws_bytes, debug_lines, up = [], [], [], [], []
             for _ in range(generations):
                 L.kernel_exec(page, "evo.selected = [0]")
                 time.sleep(1.0)
                 received[0] = 0
-                drawn, first = _generation(page, size)
+                sent[0] = 0
+                drawn, first, lines = _generation(page, size)
                 generation_ms.append(drawn)
                 first_ms.append(first)
                 ws_bytes.append(received[0] / size)
+                debug_lines.append(lines)
+                up.append(sent[0])
             page.locator(".jupyter-threejs canvas").first.screenshot(
                 path=str(shots / f"bench-{size}-next.png"))
             edit_ms = _live_edit(page, 5)
@@ -465,6 +485,8 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
         "kernel_pool_workers": kernel["pool_workers"],
         "bytes_per_figure_geometry": round(python_bytes),
         "bytes_per_figure_websocket": round(statistics.median(ws_bytes)),
+        "console_debug_lines_per_generation": round(statistics.median(debug_lines)),
+        "page_to_kernel_messages_per_generation": round(statistics.median(up)),
         "editor_slider_to_drawn_ms": _median(edit_ms),
         "editor_slider_runs_ms": [round(v, 1) for v in edit_ms],
         "spin_render_fps": round(fps["render_fps"], 1),
