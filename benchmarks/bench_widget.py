@@ -232,15 +232,18 @@ print(json.dumps({"pool_workers": _workers, "widget_ms": _m(_w), "mesh_preview_m
                   if _d else None}))
 """
 
-#: Kernel side: geometry bytes per figure shown, the spin's lighter index included.
+#: Kernel side: geometry bytes per figure shown, the spin's lighter index included
+#: (sent with the figure or, in later versions, when the population first spins).
 GEOMETRY_BYTES_PY = """
 _cells = [c for c in evo.view._cells[:evo.view.count] if c.buffers is not None]
-# (a figure's lighter index is sent with it, drawn only while spinning)
-print(sum(c.buffers.nbytes + (c.spin_geometry.index.array.nbytes
-                              if getattr(c.buffers, 'spin', None) is not None
-                              or (getattr(c, 'spin', None) is not None
-                                  and c.spin.geometry is c.spin_geometry) else 0)
-          for c in _cells) / len(_cells))
+def _light_bytes(c):
+    if getattr(c.buffers, 'spin', None) is not None:
+        return c.buffers.spin.nbytes
+    spin, light = getattr(c, 'spin', None), getattr(c, 'spin_geometry', None)
+    if spin is not None and light is not None and spin.geometry is light:
+        return light.index.array.nbytes
+    return 0
+print(sum(c.buffers.nbytes + _light_bytes(c) for c in _cells) / len(_cells))
 """
 
 #: Frames drawn per second while spinning, timed by requestAnimationFrame: the frames
@@ -289,7 +292,7 @@ def _generation(page, size: int, timeout: float = 60.0) -> tuple[float, float, i
     start = int(L.kernel_exec(page, "print(evo.run.generation)").strip())
     L.kernel_exec(page, ARRAYS_PY)
     page.evaluate(ARM_JS)
-    lines = page.evaluate("window.__debugLines")
+    lines = page.evaluate("window.__debugLines || 0")
     page.get_by_role("button", name="Make next generation").click()
     deadline = time.monotonic() + timeout
     while True:  # the kernel answers once the click's callback has finished
@@ -303,7 +306,7 @@ def _generation(page, size: int, timeout: float = 60.0) -> tuple[float, float, i
     result = page.evaluate(DRAWN_JS, [want, timeout * 1000])
     if result["drawn"] < 0:
         raise TimeoutError(f"{result['missing']} buffers were sent but never drawn")
-    return result["drawn"], result["first"], page.evaluate("window.__debugLines") - lines
+    return result["drawn"], result["first"], page.evaluate("window.__debugLines || 0") - lines
 
 
 def _layout(page, size: int, box: dict):

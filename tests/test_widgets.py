@@ -484,11 +484,13 @@ def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     # the spin meshes are made when the population first spins, and while still they
     # hold nothing (no second relay of every buffer update)
     assert a.spin is None and b.spin is None
-    assert b.spin_geometry.attributes["position"] is b.geometry.attributes["position"]
-    np.testing.assert_array_equal(b.spin_geometry.index.array, light)
+    # and the lighter geometry is made then too (most generations never spin)
+    assert b.spin_geometry is None
     still = [m.visible for m in view._materials.values()]
     assert all(still) and not any(m.visible for m in view._spin_materials.values())
     view.start_animation()
+    assert b.spin_geometry.attributes["position"] is b.geometry.attributes["position"]
+    np.testing.assert_array_equal(b.spin_geometry.index.array, light)
     assert view.spinning and not any(m.visible for m in view._materials.values())
     assert all(m.visible for m in view._spin_materials.values())
     assert a.spin.geometry is a.geometry  # a large figure spins in full

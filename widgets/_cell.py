@@ -83,17 +83,19 @@ class _Attribute(p3.BufferAttribute):
     version = CInt(1, allow_none=False).tag(sync=True, echo_update=False)
 
 
-def figure_geometry(buffers: FigureBuffers, light: np.ndarray | None = None):
-    """New pythreejs geometries for ``buffers``: the figure's, and with ``light`` the
-    lighter index's over the same position and normal attributes (else ``None``)."""
+def figure_geometry(buffers: FigureBuffers):
+    """A new pythreejs geometry for ``buffers``."""
     position = _Attribute(array=buffers.position, normalized=False)  # int16 steps
     normal = _Attribute(array=buffers.normal, normalized=True)  # the GPU reads -1..1
-    attributes = {"position": position, "normal": normal}
-    geometry = p3.BufferGeometry(attributes=attributes,
-                                 index=_Attribute(array=buffers.index, normalized=False))
-    spin = None if light is None else p3.BufferGeometry(
-        attributes=attributes, index=_Attribute(array=light, normalized=False))
-    return geometry, spin
+    return p3.BufferGeometry(attributes={"position": position, "normal": normal},
+                             index=_Attribute(array=buffers.index, normalized=False))
+
+
+def light_geometry(geometry, light: np.ndarray):
+    """A new geometry drawing the lighter index ``light`` over ``geometry``'s position
+    and normal attributes (no bytes but the index)."""
+    return p3.BufferGeometry(attributes=dict(geometry.attributes),
+                             index=_Attribute(array=light, normalized=False))
 
 
 _IDENTITY = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]
@@ -148,7 +150,8 @@ class _Cell:
         # each figure then comes in geometries of its own (see set_buffers).
         self._no_geometry = no_geometry if no_geometry is not None else _no_geometry()
         self.geometry = self._no_geometry
-        self.spin_geometry = None  # a small figure's lighter index (see show_spin)
+        self._light = None  # a small figure's lighter index (see show_spin)
+        self.spin_geometry = None  # the geometry drawing it, made when first spun
         self._retired: list = []  # models the last update replaced (see set_buffers)
         self.buffers = None
         # The outline shares the figure's geometry (no extra bytes): its back faces,
@@ -278,6 +281,8 @@ class _Cell:
             if self.spin is not None and self.spin.geometry is not self._no_geometry:
                 self.spin.geometry = self._no_geometry
             return
+        if self._light is not None and self.spin_geometry is None:
+            self.spin_geometry = light_geometry(self.geometry, self._light)
         geometry = self.geometry if self.spin_geometry is None else self.spin_geometry
         if self.spin is None:
             self.spin = _Mesh(geometry=geometry, material=self._spin_materials[self.state],
@@ -304,7 +309,8 @@ class _Cell:
         if self.spin_geometry is not None:
             old += [self.spin_geometry, self.spin_geometry.index]
         close, self._retired = self._retired, old
-        self.geometry, self.spin_geometry = figure_geometry(buffers, light)
+        # the lighter geometry is made when the figure spins (most generations never do)
+        self.geometry, self._light, self.spin_geometry = figure_geometry(buffers), light, None
         self.buffers = buffers
         self._place(visible=True, geometry=self.geometry)
         if self.outline.visible:
