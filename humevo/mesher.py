@@ -13,6 +13,7 @@ from .field import Grid, grid_for, sample
 from .genes import as_genomes
 from .model import Model, resolve_model
 from .poses import pose_quaternions
+from .refine import detail_specs, refined
 from .skinning import Skeleton, skin
 from .skinning import rig as _rig
 from .topology import (
@@ -288,21 +289,29 @@ def _bind(m: Mesh, bodies: Bodies, i: int, model: Model, rest: Bodies | None) ->
                 joints=joints, weights=weights)
 
 
-def mesh_bodies(bodies: Bodies, resolution="preview") -> list[Mesh]:
+def mesh_bodies(bodies: Bodies, resolution="preview", model: Model | None = None) -> list[Mesh]:
     """Mesh every figure of placed ``bodies`` (one half and its mirror when symmetric).
 
     Every figure's grid is checked against `humevo.limits.MAX_GRID_SAMPLES` before the
     first one is sampled: a resolution too fine for the memory is a ``ValueError``.
+    With the ``model`` the bodies were placed from, the regions its prototype asks to
+    be meshed finer at this resolution (:mod:`humevo.refine`) are.
     """
     h = voxel_size(resolution)
     grids = [grid_for(bodies, i, h, half=bodies.symmetric) for i in range(len(bodies))]
     for grid in grids:
         limits.check_grid(grid.shape, h)
+    details = [] if model is None else detail_specs(model.prototype_data, h)
     out = []
     for i, grid in enumerate(grids):
         parts: dict = {}
         field = sample(bodies, i, grid, parts)
-        out.append(mesh_figure(bodies, i, grid, field, parts))
+        m = mesh_figure(bodies, i, grid, field, parts)
+        for spec in details:
+            finer = refined(m, bodies, i, model.joint_names, spec)
+            if finer is not None:
+                m = Mesh(*finer)
+        out.append(m)
     return out
 
 
@@ -392,7 +401,7 @@ def mesh(genomes, *, resolution="preview", model: Model | None = None, prototype
     arr, single = as_genomes(genomes)
     model = resolve_model(model, prototype)
     bodies = _place(arr, model, pose_quaternions(pose, model))
-    meshes = mesh_bodies(bodies, resolution)
+    meshes = mesh_bodies(bodies, resolution, model)
     if rig:
         # The rig turns joints from the rest pose; the mesh is bound in the pose it has.
         rest = _place(arr, model) if pose is not None else None
