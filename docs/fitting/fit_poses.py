@@ -149,6 +149,8 @@ def main(argv=None):
     ap.add_argument("--points", type=int, default=6000, help="surface points per pose")
     ap.add_argument("--radii", nargs=2, type=float, default=(0.6, 1.6), metavar=("LO", "HI"),
                     help="the radii stay within these factors of their start")
+    ap.add_argument("--keep-length", action="store_true",
+                    help="hold each ball's radius along its own y axis (a stack's overlap)")
     args = ap.parse_args(argv)
     posed = dict(np.load(args.posed))
     with open(args.source, encoding="utf-8") as f:
@@ -166,6 +168,9 @@ def main(argv=None):
     r_lo, r_hi = np.log(args.radii[0]), np.log(args.radii[1])
     lo = theta0 - np.tile([0.012] * 3 + [-r_lo] * 3, len(pairs))
     hi = theta0 + np.tile([0.012] * 3 + [r_hi] * 3, len(pairs))
+    if args.keep_length:
+        for k in range(len(pairs)):
+            lo[6 * k + 4], hi[6 * k + 4] = theta0[6 * k + 4] - 1e-9, theta0[6 * k + 4] + 1e-9
     for k, (_, right) in enumerate(pairs):  # a ball on the midline stays there
         if right is None and abs(theta0[6 * k]) < 1e-9:
             lo[6 * k], hi[6 * k] = -1e-9, 1e-9
