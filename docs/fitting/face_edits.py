@@ -5,7 +5,7 @@ Run::
     python docs/fitting/face_edits.py IN.json OUT.json
 
 The ears move 3 cm forward to where the base mesh has them (their centre over the jaw's hinge,
-not behind it), become thinner and smaller (about 5 by 2.6 cm visible) and lie closer to the
+not behind it), become thinner and smaller (about 4.8 by 2.6 cm visible) and lie closer to the
 skull: their back edge turns out by 12 degrees, their top by 6. The eyes lose the two thin
 negative balls (eye socket, upper lid) that were thinner than a 5 mm voxel and came out as
 speckles; one taller, shallower carve in front of each eyeball (the eye opening) leaves an
@@ -30,7 +30,7 @@ import sys
 
 from write_prototype import edit_file
 
-EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.026, 0.013],
+EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.024, 0.013],
        "rotation_deg": [8.0, -12.0, -6.0], "strength": 0.65}
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
                "center": [0.034, 1.627, 0.152], "radii": [0.014, 0.006, 0.007],
