@@ -32,14 +32,34 @@ _MARGIN = 0.02
 
 
 def detail_specs(prototype_data: dict, voxel: float) -> list[dict]:
-    """The prototype's ``"detail"`` entries that apply to meshes of ``voxel`` metres."""
+    """The prototype's ``"detail"`` entries that apply to meshes of ``voxel`` metres.
+
+    Raises ``ValueError`` naming the entry for one without positive ``voxel`` and
+    ``up_to`` numbers or without a ``cut`` of two joint names and a fraction.
+    """
     specs = prototype_data.get("detail") or []
+    if not isinstance(specs, list):
+        raise ValueError(f"detail must be a list of entries, got {specs!r}")
+    for spec in specs:
+        name = spec.get("name", "?") if isinstance(spec, dict) else "?"
+        ok = isinstance(spec, dict) and all(
+            isinstance(spec.get(k), (int, float)) and spec[k] > 0 for k in ("voxel", "up_to"))
+        cut = spec.get("cut") if ok else None
+        ok = ok and isinstance(cut, list) and len(cut) == 3 and all(
+            isinstance(j, str) for j in cut[:2]) and isinstance(cut[2], (int, float))
+        if not ok:
+            raise ValueError(f"detail {name!r}: expected voxel and up_to in metres and cut as "
+                             f"[joint, joint, fraction], got {spec!r}")
     return [s for s in specs if float(s["voxel"]) < voxel <= float(s["up_to"])]
 
 
 def cut_plane(bodies, i: int, joint_names, spec: dict) -> tuple[np.ndarray, np.ndarray]:
     """Point and unit normal of ``spec``'s cut plane for figure ``i``."""
     a_name, b_name, at = spec["cut"]
+    for joint in (a_name, b_name):
+        if joint not in joint_names:
+            raise ValueError(f"detail {spec.get('name', '?')!r}: cut joint must be one of "
+                             f"{', '.join(joint_names)}, got {joint!r}")
     a = bodies.joints[i, joint_names.index(a_name)]
     b = bodies.joints[i, joint_names.index(b_name)]
     normal = (b - a) / np.linalg.norm(b - a)

@@ -72,3 +72,13 @@ def test_the_detailed_head_is_refined_at_export(pose):
     assert one_sphere(m)
     top = m.vertices[:, 1] > m.vertices[:, 1].max() - 0.1
     assert np.median(edge_lengths(m, top)) < 0.0035
+
+
+@pytest.mark.parametrize("spec, words", [
+    ({**HEAD, "cut": ["vc7", "nape", 0.5]}, "cut joint must be one of"),
+    ({**HEAD, "voxel": "fine"}, "expected voxel and up_to in metres"),
+    ({**HEAD, "cut": ["vc7", 0.5]}, r"cut as \[joint, joint, fraction\]"),
+])
+def test_a_bad_detail_entry_names_what_is_wrong(spec, words):
+    with pytest.raises(ValueError, match=words):
+        humevo.mesh(humevo.default_genome(), model=paper_with(spec), resolution="export")
