@@ -88,7 +88,7 @@ def refined(mesh, bodies, i: int, joint_names, spec: dict):
     low = _cut(verts, np.asarray(mesh.faces), np.asarray(mesh.normals), point, -normal)
     high = _cut(np.asarray(fine.vertices, np.float64), np.asarray(fine.faces),
                 np.asarray(fine.normals), point, normal)
-    return _stitch(low, high, point, normal)
+    return _stitch(low, high, normal)
 
 
 def _cut(verts, faces, normals, point, normal):
@@ -158,7 +158,7 @@ def _rim(edges) -> list[int] | None:
     return loop if len(loop) == len(edges) else None
 
 
-def _stitch(low, high, point, normal):
+def _stitch(low, high, normal):
     """Join the part below the plane and the part above it by a strip between their
     rims; ``None`` unless the result is one closed piece of genus 0."""
     (v0, f0, n0, e0), (v1, f1, n1, e1) = low, high

@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import sys
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -33,6 +34,9 @@ from scipy.spatial import cKDTree
 
 import humevo
 from humevo.field import ball_kernel, combine, kernel
+
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from fit_region import OFFSETS, offset_targets  # noqa: E402
 
 ISO = 0.25
 MIRROR = np.array([-1.0, 1.0, 1.0])
@@ -56,15 +60,7 @@ def surface(verts, quads, box, rng, n, torn=False):
                   & (pts[:, 1] < 1.40))
     pts, nrm = pts[keep][:n], nrm[keep][:n]
     tree = cKDTree(verts)
-    out_p, out_k, out_w = [pts], [np.zeros(len(pts), int)], [np.ones(len(pts))]
-    for delta, kind, w in ((-0.0025, 1, 0.5), (-0.008, 1, 0.3), (0.003, 2, 0.5),
-                           (0.01, 2, 0.5)):
-        q = pts + delta * nrm
-        ok = tree.query(q)[0] > 0.7 * abs(delta)  # not nearer another part of the mesh
-        out_p.append(q[ok])
-        out_k.append(np.full(ok.sum(), kind))
-        out_w.append(np.full(ok.sum(), w))
-    return np.concatenate(out_p), np.concatenate(out_k), np.concatenate(out_w)
+    return offset_targets(pts, nrm, tree, OFFSETS[:4], clear=0.7)
 
 
 class Posed:

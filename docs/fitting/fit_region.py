@@ -88,11 +88,24 @@ def targets(posed, box, rng, n=400_000):
     on, normal = pts[keep], nrm[keep]
     sel = rng.choice(len(on), min(len(on), 60_000), replace=False)
     on, normal = on[sel], normal[sel]
+    return offset_targets(on, normal, tree, OFFSETS, clear=0.75)
+
+
+#: Offsets along the normal (metres), the kind of target there (1 inside, 2 outside) and
+#: its weight: the points just inside and outside the surface that `targets` adds.
+OFFSETS = ((-0.0025, 1, 0.5), (-0.008, 1, 0.3), (0.003, 2, 0.5), (0.01, 2, 0.5),
+           (0.025, 2, 0.5))
+
+
+def offset_targets(on, normal, tree, offsets, clear):
+    """Surface points ``on`` (kind 0, weight 1) and, for each ``(delta, kind, weight)`` of
+    ``offsets``, the points ``delta`` along their ``normal`` that are at least ``clear``
+    times ``|delta|`` from every surface point in ``tree`` (not nearer another part of
+    the mesh): points, kinds and weights."""
     out_p, out_k, out_w = [on], [np.zeros(len(on), int)], [np.ones(len(on))]
-    for delta, kind, w in ((-0.0025, 1, 0.5), (-0.008, 1, 0.3), (0.003, 2, 0.5),
-                           (0.01, 2, 0.5), (0.025, 2, 0.5)):
+    for delta, kind, w in offsets:
         q = on + delta * normal
-        ok = tree.query(q)[0] > 0.75 * abs(delta)  # not nearer another part of the mesh
+        ok = tree.query(q)[0] > clear * abs(delta)
         out_p.append(q[ok])
         out_k.append(np.full(ok.sum(), kind))
         out_w.append(np.full(ok.sum(), w))
