@@ -207,14 +207,21 @@ def test_spin_turns_the_figures_in_the_browser_alone(session):
     page = session
     page.get_by_role("button", name="Spin").click()
     _until(page, "print(evo.view.spinning_on_clock)", "True", "Spin did not start")
-    first = L.snapshot(page)
-    time.sleep(0.5)
+    # The spin draws lighter meshes that the browser makes when Spin is pressed; on a
+    # loaded machine that takes a while, so wait for figures on the canvas first.
+    first = _wait_image(page, lambda im: L.figure_fraction(im) > 0.04, timeout=30)
+    assert L.figure_fraction(first) > 0.04, "no figures drawn once Spin was pressed"
     frames = page.evaluate("""async () => { const h = window.__humevo, c = h.counts.clears;
       for (let i = 0; i < 10; i++) await h.frame(); return h.counts.clears - c; }""")
-    later = L.snapshot(page)
+
+    def moved(image):
+        return np.abs(image.astype(int) - first.astype(int)).sum(-1).__gt__(40).mean()
+
+    later = _wait_image(page, lambda im: L.figure_fraction(im) > 0.04 and moved(im) > 0.005,
+                        timeout=20)
     _canvas_shot(page, "03-spinning.png")
-    moved = np.abs(later.astype(int) - first.astype(int)).sum(-1).__gt__(40).mean()
-    assert frames >= 5 and moved > 0.005, f"{frames} frames, {moved:.4f} of pixels moved"
+    assert frames >= 5 and moved(later) > 0.005, (
+        f"{frames} frames, {moved(later):.4f} of pixels moved")
     # the browser's clock turns them: the frame slider (and with it the kernel) never moves
     assert _py(page, "print(evo.frame.value)") == "1"
     page.get_by_role("button", name="Spin").click()
