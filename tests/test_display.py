@@ -51,10 +51,19 @@ def test_large_meshes_keep_32_bit_indices_and_bad_input_is_named():
     assert len(grid.vertices) > 0xFFFF
     b = quantize(grid.vertices, grid.faces, grid.vertex_normals)
     assert b.index.dtype == np.uint32
-    with pytest.raises(ValueError, match="vertices and normals"):
+    # humevo.validation's messages, as for any other array argument
+    with pytest.raises(ValueError, match=r"vertices must have shape \(V, 3\), got shape \(3, 2\)"):
         quantize(np.zeros((3, 2)), [[0, 1, 2]], np.zeros((3, 2)))
-    with pytest.raises(ValueError, match="faces"):
+    with pytest.raises(ValueError, match=r"normals must have shape \(3, 3\), got shape \(2, 3\)"):
+        quantize(np.zeros((3, 3)), [[0, 1, 2]], np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="normals must be finite"):
+        quantize(np.zeros((3, 3)), [[0, 1, 2]], np.full((3, 3), np.nan))
+    with pytest.raises(ValueError, match="faces must index the 3 vertices"):
         quantize(np.zeros((3, 3)), [[0, 1, 3]], np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="faces must hold integer"):
+        quantize(np.zeros((3, 3)), [[0, 1, 1.5]], np.zeros((3, 3)))
+    with pytest.raises(TypeError, match="faces must be a numeric array"):
+        quantize(np.zeros((3, 3)), [["a", "b", "c"]], np.zeros((3, 3)))
     with pytest.raises(ValueError, match="level"):
         display_buffers(humevo.default_genome()[None], [len(_display.LEVELS)])
     with pytest.raises(ValueError, match="one level per genome"):

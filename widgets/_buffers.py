@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from humevo.validation import check_array
+
 _INT16 = 32767
 #: The shared quantization box (see the module docstring): 2.6 m on a side about the
 #: figure's vertical axis, from 5 cm below the feet to 2.55 m (random genomes reach
@@ -95,15 +97,18 @@ def quantize(vertices, faces, normals, *, level: int = 0) -> FigureBuffers:
     -------
     FigureBuffers
     """
-    v = np.asarray(vertices, dtype=np.float64)
-    n = np.asarray(normals, dtype=np.float64)
+    # humevo's own checks, so a bad mesh gets the message it gets everywhere else
+    v = check_array(vertices, "vertices", (None, 3), labels={0: "V"})
+    if len(v) == 0:
+        raise ValueError("vertices must have shape (V, 3) with V >= 1, got shape (0, 3)")
+    n = check_array(normals, "normals", v.shape)
     f = np.asarray(faces)
-    if v.ndim != 2 or v.shape[1] != 3 or v.shape != n.shape or len(v) == 0:
-        raise ValueError(f"vertices and normals must both have shape (V, 3) with V >= 1, "
-                         f"got {v.shape} and {n.shape}")
-    if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
-        raise ValueError(f"faces must have shape (F, 3) and index existing vertices, "
-                         f"got shape {f.shape}")
+    corners = check_array(f, "faces", (None, 3), labels={0: "F"})
+    if not np.issubdtype(f.dtype, np.integer) and np.any(corners != np.rint(corners)):
+        raise ValueError("faces must hold integer vertex indices, got fractions")
+    if f.size and (corners.min() < 0 or corners.max() >= len(v)):
+        raise ValueError(f"faces must index the {len(v)} vertices (0 to {len(v) - 1}), "
+                         f"got indices {int(corners.min())} to {int(corners.max())}")
     lo, hi = v.min(axis=0), v.max(axis=0)
     centre = (lo + hi) / 2
     boxed = centre.copy()
