@@ -8,22 +8,25 @@ The ears move 3 cm forward to where the base mesh has them (their centre over th
 not behind it), become thinner and smaller (about 4.8 by 2.6 cm visible) and lie closer to the
 skull: their back edge turns out by 12 degrees, their top by 6. The eyes lose the two thin
 negative balls (eye socket, upper lid) that were thinner than a 5 mm voxel and came out as
-speckles; one taller, shallower carve in front of each eyeball (the eye opening) leaves an
-almond-shaped dip whose lower rim shades. The eyeball keeps its fitted size and sits 2 mm
-further forward than fitted (else a squint in a sunken socket). These sizes are for the head's
-3 mm export grid; at 5 mm they came out as smudges, and the larger eyes drawn for 5 mm read at
-3 mm as puffy lids. The brow ridge is 8 mm taller and weaker, so that the forehead above it
-stays convex (its top edge left a shallow groove, a band across the forehead at the judge's
-scale, at the female and young ends). The upper lip narrows from 3.8 to 3.2 cm (its corners had
-filled the cheeks beside the mouth into a muzzle); the lower lip, 3.8 cm, stands 2.5 mm further
-forward and 2 mm taller, so that it catches the light under a shaded line, as the base mesh's
-does. The line between them, 4.4 cm long and 9 mm tall, is a weak carve (a deep one draws a
-gash at 3 mm, and one carved deeper still opens a tunnel under the weak end's thinner mouth).
-Under the jaw, the front neck balls (the floor of the mouth and the throat) move down and back
-by 1.2 and 0.5 cm, so the jaw's underside turns into the neck at a corner that shades, not a
-fillet. The nose gets wings (alae) beside a tip 2 mm wider, a broad base like the base mesh's
-(it read as a narrow finger); the philtrum's bump, a light speck over the mouth at export,
-goes. Running it twice changes nothing more.
+speckles; one carve in front of each eyeball (the eye opening), 4.2 cm long, 1.5 cm tall and
+strong, cuts an almond-shaped recess into the lid whose upper wall faces down and shades, as the
+base mesh's upper lid does, and whose floor faces forward and catches the light. The eyeball
+sits 2 mm behind its fitted place, inside the recess: 2 mm in front of it, it swelled the lid
+into a bulge that shaded along its lower rim, which read at the judge's scale as a squint with a
+puffy lower lid. These sizes are for the head's 3 mm export grid; at 5 mm they came out as
+smudges, and the larger eyes drawn for 5 mm read at 3 mm as puffy lids. The brow ridge is 8 mm
+taller and weaker, so that the forehead above it stays convex (its top edge left a shallow
+groove, a band across the forehead at the judge's scale, at the female and young ends). The
+upper lip narrows from 3.8 to 3.2 cm (its corners had filled the cheeks beside the mouth into a
+muzzle); the lower lip, 3.8 cm, stands 2.5 mm further forward and 2 mm taller, so that it
+catches the light under a shaded line, as the base mesh's does. The line between them, 4.4 cm
+long and 9 mm tall, is a weak carve (a deep one draws a gash at 3 mm, and one carved deeper
+still opens a tunnel under the weak end's thinner mouth). Under the jaw, the front neck balls
+(the floor of the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the jaw's
+underside turns into the neck at a corner that shades, not a fillet. The nose gets wings (alae)
+beside a tip 2 mm wider, a broad base like the base mesh's (it read as a narrow finger); the
+philtrum's bump, a light speck over the mouth at export, goes. Running it twice changes nothing
+more.
 """
 
 from __future__ import annotations
@@ -35,14 +38,14 @@ from write_prototype import edit_file
 EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.024, 0.013],
        "rotation_deg": [8.0, -12.0, -6.0], "strength": 0.65}
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
-               "center": [0.034, 1.627, 0.152], "radii": [0.014, 0.006, 0.007],
-               "strength": -0.5}
+               "center": [0.0335, 1.6265, 0.151], "radii": [0.021, 0.0075, 0.008],
+               "strength": -0.7}
 NOSE_WING = {"name": "nose_wing", "segment": "head", "mirror": True,
              "center": [0.0135, 1.585, 0.137], "radii": [0.009, 0.008, 0.010], "strength": 0.45}
 DROPPED = ("eye_socket", "upper_lid", "philtrum")
 UPDATES = {
     "brow_ridge": {"radii": [0.0279, 0.017, 0.0165], "strength": 0.4},
-    "eyeball": {"center": [0.034, 1.627, 0.133], "radii": [0.0145, 0.0085, 0.0125]},
+    "eyeball": {"center": [0.034, 1.627, 0.129], "radii": [0.0145, 0.0085, 0.0125]},
     "mouth_line": {"center": [0.0, 1.552, 0.160], "radii": [0.022, 0.0045, 0.007],
                    "strength": -0.2},
     "nose_tip": {"radii": [0.011, 0.0112, 0.0173]},
