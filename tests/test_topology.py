@@ -119,3 +119,15 @@ def test_random_detailed_figures_are_one_closed_genus_0_piece_in_every_pose():
             tm = m.to_trimesh()
             assert tm.is_watertight, (pose, k)
             assert (tm.euler_number, len(tm.split(only_watertight=False))) == (2, 1), (pose, k)
+
+
+def test_paper_figures_with_long_shoulders_on_a_narrow_chest_keep_their_arms():
+    # Of 300 random paper figures (seed 0), these three have a long, large shoulder
+    # segment on a narrow upper trunk: while the deltoid's support reached in only to
+    # 0.13 m from the midline (now 0.08 m), each arm came away from the chest (three
+    # pieces) in every pose.
+    genomes = humevo.random_genomes(300, rng=0)[[47, 84, 93]]
+    for pose in ("relaxed", "rest"):
+        for k, m in enumerate(humevo.mesh(genomes, prototype="paper", pose=pose)):
+            tm = m.to_trimesh()
+            assert (tm.euler_number, len(tm.split(only_watertight=False))) == (2, 1), (pose, k)
