@@ -11,7 +11,9 @@ inferred from the picture standing still, so a slow kernel cannot make a run loo
 The arrays include the lighter index small figures spin with where it is drawn (only
 while spinning: still, the spin meshes hold no geometry); the geometry bytes per figure
 always include it. First figures visible is timed in the page, from the cell's start to the
-first frame in which figures cover 2% of the canvas. The spin frame rate counts the frames
+first frame in which figures cover 2% of the canvas. An editor slider move is timed from
+its first pointer move with the button down (the pointer's arrival on the handle, a
+Playwright round trip earlier, is reported beside it). The spin frame rate counts the frames
 requestAnimationFrame saw drawn between two reads of the canvas (nothing read back in
 between); the distinct frames per second read the canvas back every frame.
 
@@ -149,24 +151,31 @@ DRAWN_JS = """([want, timeout]) => new Promise(resolve => {
 })"""
 
 #: Arms the page for one editor slider move: its pointer events and the uploads after it.
-ARM_EDIT_JS = """() => { window.__t0 = null; window.__mark = window.__uploads.length;
-  document.addEventListener('pointermove', () => { if (window.__t0 === null) {
-    window.__t0 = performance.now(); window.__mark = window.__uploads.length; } },
-    {capture: true});
+#: The move starts with the first pointer move with the button down (the handle moves);
+#: the pointer's first move onto the handle (before the press) is noted too.
+ARM_EDIT_JS = """() => { window.__t0 = null; window.__h0 = null;
+  window.__mark = window.__uploads.length;
+  document.addEventListener('pointermove', e => {
+    if (window.__h0 === null) {
+      window.__h0 = performance.now(); window.__mark = window.__uploads.length; }
+    if (window.__t0 === null && (e.buttons & 1)) window.__t0 = performance.now();
+  }, {capture: true});
 }"""
 
-#: ms from the slider's first pointer move to the end of the frame that uploaded the
-#: first re-meshed figure (its index buffer: the largest of its three, > ``min_bytes``).
+#: [ms from the slider's first move, ms from the pointer's arrival on the handle] to the
+#: end of the frame that uploaded the first re-meshed figure (its index buffer: the
+#: largest of its three, > ``min_bytes``).
 EDIT_DRAWN_JS = """([minBytes, timeout]) => new Promise(resolve => {
   const start = performance.now();
   const poll = () => {
     const t0 = window.__t0;
     if (t0 !== null) {
       for (const e of window.__uploads.slice(window.__mark)) {
-        if (e.bytes >= minBytes && e.end !== null) { resolve(e.end - t0); return; }
+        if (e.bytes >= minBytes && e.end !== null) {
+          resolve([e.end - t0, e.end - window.__h0]); return; }
       }
     }
-    if (performance.now() - start > timeout) { resolve(-1); return; }
+    if (performance.now() - start > timeout) { resolve([-1, -1]); return; }
     setTimeout(poll, 10);
   };
   poll();
@@ -198,25 +207,28 @@ print(evo.run.generation, _bench_sent)
 """
 
 #: Kernel side, in the notebook's kernel: the widget's whole next generation (breeding,
-#: meshing, quantizing, sending) against bare ``humevo.mesh`` of the same genomes, at
-#: preview resolution and, one process, at the voxel sizes the view used. Alternating
-#: runs, medians of five.
+#: meshing, quantizing, sending) against bare ``humevo.mesh`` of the same genomes and body
+#: (the widget's prototype and pose), at preview resolution and, one process, at the voxel
+#: sizes the view used. Alternating runs, medians of five.
 KERNEL_PY = """
 import json, statistics, time
 import humevo
+# the body the widget shows (prototype, pose), as the widget meshes it
+_o = dict(getattr(getattr(evo, "display", None), "mesh_options", {}))
 _w, _p, _d = [], [], []
 for _ in range(5):
     evo.selected = [0]
     _t = time.perf_counter(); evo.next_generation(); _w.append(time.perf_counter() - _t)
     _g = evo.population
-    _t = time.perf_counter(); humevo.mesh(_g, resolution="preview")
+    _t = time.perf_counter(); humevo.mesh(_g, resolution="preview", **_o)
     _p.append(time.perf_counter() - _t)
     _levels = getattr(evo.view, "shown_levels", lambda: None)()
     if _levels is not None:
         from humevo.widgets._display import LEVELS
         _t = time.perf_counter()
         for _k in sorted(set(_levels)):
-            humevo.mesh(_g[[i for i, k in enumerate(_levels) if k == _k]], resolution=LEVELS[_k])
+            humevo.mesh(_g[[i for i, k in enumerate(_levels) if k == _k]], resolution=LEVELS[_k],
+                    **_o)
         _d.append(time.perf_counter() - _t)
 _m = lambda v: round(1000 * statistics.median(v), 1) if v else None
 try:
@@ -331,8 +343,9 @@ def _cell_rect(layout, index: int, box: dict, scale: float) -> list[int]:
             max(1, int((y0 - y1) * scale))]
 
 
-def _live_edit(page, moves: int) -> list[float]:
-    """Open figure 0 in the editor and drag its "height" slider ``moves`` times."""
+def _live_edit(page, moves: int) -> list[list[float]]:
+    """Open figure 0 in the editor and drag its "height" slider ``moves`` times; for each,
+    ms from the slider's first move, and from the pointer's arrival, to the figure drawn."""
     L.kernel_exec(page, "evo.edit(0)")
     time.sleep(2.5)  # the camera glides to the figure; it is refined to the finest level
     sliders = page.locator(".humevo-editor .widget-slider")
@@ -376,8 +389,12 @@ COUNT_DEBUG_JS = """(() => { window.__debugLines = 0; const debug = console.debu
 })();"""
 
 
+#: What a run measures (``--parts``); all by default.
+PARTS = ("click", "generation", "edit", "spin", "kernel")
+
+
 def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
-          drop_debug: bool = False) -> dict:
+          drop_debug: bool = False, parts=PARTS) -> dict:
     root = Path(tempfile.mkdtemp(prefix=f"humevo-bench-{size}-"))
     L.write_notebook(root / "bench.ipynb", [
         f"from humevo.widgets import Evolver\nevo = Evolver(population={size}, seed=1)\nevo"])
@@ -419,6 +436,8 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
 
             click_ms = []
             rng = np.random.default_rng(0)
+            if "click" not in parts:
+                clicks = 0
             for index in rng.choice(size, size=min(clicks, size), replace=False):
                 index = int(index)
                 x, y = L.project(layout, L.figure_point(layout, index), box["width"],
@@ -440,7 +459,7 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
                 path=str(shots / f"bench-{size}-population.png"))
 
             generation_ms, first_ms, ws_bytes, debug_lines, up = [], [], [], [], []
-            for _ in range(generations):
+            for _ in range(generations if "generation" in parts else 0):
                 L.kernel_exec(page, "evo.selected = [0]")
                 time.sleep(1.0)
                 received[0] = 0
@@ -453,32 +472,51 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
                 up.append(sent[0])
             page.locator(".jupyter-threejs canvas").first.screenshot(
                 path=str(shots / f"bench-{size}-next.png"))
-            edit_ms = _live_edit(page, 5)
-            time.sleep(2.0)
-
-            timer = page.locator(".widget-play button")  # older versions: a Play timer
-            if timer.count():
-                timer.first.click()
-            else:
-                page.get_by_role("button", name="Spin").click()
-            # steady spin: at 96 figures starting it is 96 messages (the spin meshes
-            # take their geometry) and the lighter indices' first upload
-            time.sleep(3.0)
-            fps = {"render_fps": page.evaluate(FPS_JS, 4),
-                   "distinct_fps": page.evaluate(DISTINCT_JS, 4)}
-            page.locator(".jupyter-threejs canvas").first.screenshot(
-                path=str(shots / f"bench-{size}-spinning.png"))
-            L.kernel_exec(page, "evo.play.playing = False" if timer.count()
-                          else "evo.play.value = False")
-            kernel = json.loads(L.kernel_exec(page, KERNEL_PY, timeout=300))
+            edits = _live_edit(page, 5) if "edit" in parts else []
+            edit_ms, edit_hover_ms = [e[0] for e in edits], [e[1] for e in edits]
+            fps, kernel = {"render_fps": None, "distinct_fps": None}, dict.fromkeys(
+                ("widget_ms", "mesh_preview_ms", "mesh_display_ms", "ratio_preview",
+                 "ratio_display", "pool_workers"))
+            if "spin" in parts:
+                fps = _spin(page, size, shots)
+            if "kernel" in parts:
+                kernel = json.loads(L.kernel_exec(page, KERNEL_PY, timeout=300))
         finally:
             browser.close()
+    return _result(size, locals())
+
+
+def _spin(page, size: int, shots: Path) -> dict:
+    """Spin the population; frames drawn, and distinct frames, per second."""
+    time.sleep(2.0)
+
+    timer = page.locator(".widget-play button")  # older versions: a Play timer
+    if timer.count():
+        timer.first.click()
+    else:
+        page.get_by_role("button", name="Spin").click()
+    # steady spin: at 96 figures starting it is 96 messages (the spin meshes
+    # take their geometry) and the lighter indices' first upload
+    time.sleep(3.0)
+    fps = {"render_fps": page.evaluate(FPS_JS, 4),
+           "distinct_fps": page.evaluate(DISTINCT_JS, 4)}
+    page.locator(".jupyter-threejs canvas").first.screenshot(
+        path=str(shots / f"bench-{size}-spinning.png"))
+    L.kernel_exec(page, "evo.play.playing = False" if timer.count()
+                  else "evo.play.value = False")
+    return fps
+
+
+def _result(size: int, v: dict) -> dict:
+    """The JSON of one size from the values ``bench`` measured."""
+    click_ms, generation_ms, first_ms = v["click_ms"], v["generation_ms"], v["first_ms"]
+    edit_ms, kernel, fps = v["edit_ms"], v["kernel"], v["fps"]
     return {
         "figures": size,
         "click_to_highlight_ms": _median(click_ms),
-        "click_to_highlight_runs_ms": [round(v, 1) for v in click_ms],
+        "click_to_highlight_runs_ms": [round(x, 1) for x in click_ms],
         "next_generation_to_drawn_ms": _median(generation_ms),
-        "next_generation_runs_ms": [round(v, 1) for v in generation_ms],
+        "next_generation_runs_ms": [round(x, 1) for x in generation_ms],
         "next_generation_first_drawn_ms": _median(first_ms),
         "kernel_next_generation_ms": kernel["widget_ms"],
         "kernel_humevo_mesh_preview_ms": kernel["mesh_preview_ms"],
@@ -486,16 +524,18 @@ def bench(size: int, clicks: int, generations: int, playwright, shots: Path,
         "kernel_ratio_to_mesh_preview": kernel["ratio_preview"],
         "kernel_ratio_to_mesh_display": kernel["ratio_display"],
         "kernel_pool_workers": kernel["pool_workers"],
-        "bytes_per_figure_geometry": round(python_bytes),
-        "bytes_per_figure_websocket": round(statistics.median(ws_bytes)),
-        "console_debug_lines_per_generation": round(statistics.median(debug_lines)),
-        "page_to_kernel_messages_per_generation": round(statistics.median(up)),
+        "bytes_per_figure_geometry": round(v["python_bytes"]),
+        "bytes_per_figure_websocket": _median(v["ws_bytes"]),
+        "console_debug_lines_per_generation": _median(v["debug_lines"]),
+        "page_to_kernel_messages_per_generation": _median(v["up"]),
         "editor_slider_to_drawn_ms": _median(edit_ms),
-        "editor_slider_runs_ms": [round(v, 1) for v in edit_ms],
-        "spin_render_fps": round(fps["render_fps"], 1),
-        "spin_distinct_frames_per_s": round(fps["distinct_fps"], 1),
-        "first_figures_visible_s": round(first_visible_s, 2),
-        "console_errors": sorted(set(errors)),
+        "editor_slider_runs_ms": [round(x, 1) for x in edit_ms],
+        "editor_pointer_on_handle_to_drawn_ms": _median(v["edit_hover_ms"]),
+        "spin_render_fps": None if fps["render_fps"] is None else round(fps["render_fps"], 1),
+        "spin_distinct_frames_per_s": None if fps["distinct_fps"] is None
+        else round(fps["distinct_fps"], 1),
+        "first_figures_visible_s": round(v["first_visible_s"], 2),
+        "console_errors": sorted(set(v["errors"])),
     }
 
 
@@ -505,6 +545,8 @@ def main(argv=None):
     parser.add_argument("--clicks", type=int, default=15)
     parser.add_argument("--generations", type=int, default=3)
     parser.add_argument("--screenshots", type=Path, default=L.REPO / "artifacts" / "browser")
+    parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS),
+                        help="what to measure (all by default); the rest is reported null")
     parser.add_argument("--drop-debug-log", action="store_true",
                         help="make the page's console.debug a no-op (see DROP_DEBUG_JS)")
     args = parser.parse_args(argv)
@@ -517,7 +559,7 @@ def main(argv=None):
     with sync_playwright() as playwright:
         for n in args.sizes:
             results.append(bench(n, args.clicks, args.generations, playwright,
-                                 args.screenshots, args.drop_debug_log))
+                                 args.screenshots, args.drop_debug_log, args.parts))
             print(json.dumps(results[-1]), file=sys.stderr, flush=True)
     print(json.dumps({
         "renderer": "headless Chromium, SwiftShader software WebGL (no GPU)",

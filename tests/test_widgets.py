@@ -210,6 +210,27 @@ def test_editor_updates_live_and_goes_back(evo):
     assert evo.generation_name == "generation 0, edit 1"  # not a new generation number
 
 
+def test_opening_a_figure_in_the_editor_changes_no_gene(evo):
+    # The browser puts every slider the kernel sets on its step (0.339 -> 0.34) and sends
+    # that value back, as it does a person's move; set_state is how such a message arrives.
+    evo.edit(3)
+    original = evo.population[3]
+    runs = evo.display.preview_runs
+    for slider in evo.editor.sliders.values():
+        slider.set_state({"value": round(slider.value, 2)})
+    assert not evo.editor.dirty
+    np.testing.assert_array_equal(evo.editor.genome, original)
+    assert evo.display.preview_runs == runs  # and nothing was re-meshed
+    # a move by one step is an edit
+    slider = evo.editor.sliders[92]
+    moved = round(slider.value, 2) + (0.01 if slider.value < 0.5 else -0.01)
+    slider.set_state({"value": moved})
+    assert evo.editor.dirty and evo.editor.genome[92] == pytest.approx(moved)
+    # set_gene keeps the exact value, also when it is less than a step away
+    evo.set_gene(91, original[91] + 0.001)
+    assert evo.editor.genome[91] == pytest.approx(original[91] + 0.001)
+
+
 def test_editor_close_discards(evo):
     original = evo.population[1].copy()
     evo.edit(1)

@@ -177,7 +177,17 @@ class GeneEditor(W.VBox):
             gene = GENE_INDEX[gene]
         # humevo.validation's checks: a slider would clamp a value outside [0, 1] silently.
         gene = check_int(gene, "gene", lo=0, hi=N_GENES - 1)
-        self.sliders[gene].value = check_float(value, "value", lo=0.0, hi=1.0)
+        value = check_float(value, "value", lo=0.0, hi=1.0)
+        slider = self.sliders[gene]
+        genome = self.genome.copy()
+        genome[gene] = value
+        self.genome = _readonly(genome)
+        # the genome takes the exact value; the slider only shows it (see _on_slider_change)
+        self._quiet = True
+        try:
+            slider.value = value
+        finally:
+            self._quiet = False
 
     def revert(self) -> None:
         """Go back to the genes the figure has in the population."""
@@ -201,8 +211,16 @@ class GeneEditor(W.VBox):
     def _on_slider_change(self, gene: int, change) -> None:
         if self._quiet or self.genome is None:
             return
+        value = change["new"]
+        # A slider the kernel sets to a gene's value (0.339) is put on its step in the
+        # browser (0.34), which sends that value back: taken as an edit, opening a figure
+        # changed its 96 genes a little, marked it edited and re-meshed it some 20 times.
+        # A move by a person is at least a step from what the slider showed, so at least
+        # half a step from the gene's value.
+        if abs(value - self.genome[gene]) < 0.5 * self._sliders[gene].step - 1e-9:
+            return
         genome = self.genome.copy()
-        genome[gene] = change["new"]
+        genome[gene] = value
         self.genome = _readonly(genome)
 
     def _set_sliders(self, genome) -> None:

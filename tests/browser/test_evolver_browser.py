@@ -262,6 +262,10 @@ def test_edit_then_save_from_the_editor_shows_the_full_path(session):
     page.mouse.move(hb["x"] + 60, hb["y"] + hb["height"] / 2, steps=5)
     page.mouse.up()
     _until(page, "print(evo.editor.dirty)", "True", "dragging Height changed no gene")
+    # only Height: the other sliders, put on their step by the browser, change no gene
+    changed = _py(page, "import numpy as np; e = evo.editor; "
+                        "print([int(i) for i in np.flatnonzero(e.genome != e.original)])")
+    assert changed == "[92]", f"genes changed by the drag: {changed}"
     page.get_by_role("button", name="Save this figure").click()
     saved = page.locator(".humevo-saved").first
     saved.wait_for(timeout=60_000)
