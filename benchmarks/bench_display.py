@@ -8,7 +8,9 @@ Starts a real Jupyter kernel (jupyter_client + ipykernel, no browser), warms it 
   kernel's output channel (what a browser would receive; the browser's own drawing
   is ``bench_widget.py``'s job);
 * times ``next_generation()`` inside the kernel against bare ``humevo.mesh`` of the same
-  genomes at ``preview`` (alternating runs, medians), the ratio the widget is judged by;
+  genomes at ``preview`` (alternating runs, medians), the ratio the widget is judged by,
+  with the CPU time of each: the kernel process's own and the pool's workers' (steadier
+  than wall time on a loaded machine);
 * with ``--profile``, prints the hottest functions of one more ``next_generation()``.
 
 Prints one JSON object.
@@ -27,21 +29,39 @@ import time
 from jupyter_client.manager import start_new_kernel
 
 TIMING_PY = """
-import json as _json, statistics as _st, time as _time
+import json as _json, os as _os, statistics as _st, time as _time
 import humevo as _humevo
-_w, _p, _bytes = [], [], []
+from humevo.widgets._display import shared_pool as _sp
+
+def _worker_cpu():
+    # CPU seconds the pool's workers have used (Linux: utime + stime in /proc)
+    _ex, _s = _sp()._executor, 0.0
+    for _pid in ([] if _ex is None else list(_ex._processes)):
+        try:
+            with open(f"/proc/{{_pid}}/stat") as _f:
+                _fields = _f.read().rsplit(")", 1)[1].split()
+            _s += (int(_fields[11]) + int(_fields[12])) / _os.sysconf("SC_CLK_TCK")
+        except (OSError, IndexError, ValueError):
+            pass
+    return _s
+
+_w, _p, _bytes, _kc, _wc, _pc = [], [], [], [], [], []
 for _ in range({runs}):
     evo.selected = [0]
+    _c, _x = _time.process_time(), _worker_cpu()
     _t = _time.perf_counter(); evo.next_generation(); _w.append(_time.perf_counter() - _t)
+    _kc.append(_time.process_time() - _c); _wc.append(_worker_cpu() - _x)
     _bytes.append(evo.bytes_sent)
     _g = evo.population
+    _c = _time.process_time()
     _t = _time.perf_counter(); _humevo.mesh(_g, resolution="preview", prototype=evo.run.prototype,
                                              pose=evo.pose_picker.value)
-    _p.append(_time.perf_counter() - _t)
-from humevo.widgets._display import shared_pool as _sp
+    _p.append(_time.perf_counter() - _t); _pc.append(_time.process_time() - _c)
 _ex = _sp()._executor
-print(_json.dumps({{"widget_ms": [round(1000 * v, 1) for v in _w],
-                   "mesh_preview_ms": [round(1000 * v, 1) for v in _p],
+_ms = lambda vs: [round(1000 * v, 1) for v in vs]
+print(_json.dumps({{"widget_ms": _ms(_w), "mesh_preview_ms": _ms(_p),
+                   "kernel_cpu_ms": _ms(_kc), "workers_cpu_ms": _ms(_wc),
+                   "mesh_preview_cpu_ms": _ms(_pc),
                    "bytes_per_figure": _st.median(_bytes) / len(_g),
                    "pool_workers": 0 if _ex is None else len(_ex._processes)}}))
 """
@@ -128,10 +148,16 @@ def bench(size: int, runs: int, profile: bool) -> dict:
         kc.stop_channels()
         km.shutdown_kernel(now=True)
     w, p = statistics.median(timing["widget_ms"]), statistics.median(timing["mesh_preview_ms"])
+    kc, wc, pc = (statistics.median(timing[k]) for k in ("kernel_cpu_ms", "workers_cpu_ms",
+                                                           "mesh_preview_cpu_ms"))
     return {"figures": size, "import_widgets_s": round(import_s, 2), "first_cell": cell,
             "kernel_next_generation_ms": w, "mesh_preview_ms": p,
-            "ratio_to_mesh_preview": round(w / p, 2), "runs": timing,
-            "pool_workers": timing["pool_workers"]}
+            "ratio_to_mesh_preview": round(w / p, 2),
+            # CPU time, steadier than wall time on a loaded machine: the kernel process's
+            # own (its threads too) and the pool's workers', against bare meshing's
+            "kernel_cpu_ms": kc, "workers_cpu_ms": wc, "mesh_preview_cpu_ms": pc,
+            "kernel_cpu_over_mesh_preview_cpu": round(kc / pc, 2),
+            "runs": timing, "pool_workers": timing["pool_workers"]}
 
 
 def main(argv=None):
