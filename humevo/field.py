@@ -151,24 +151,28 @@ def _carve(boxes: dict, cliques, signed=frozenset()) -> dict:
     keys = list(boxes)
     lo = np.array([boxes[g][0] for g in keys])
     hi = np.array([boxes[g][1] for g in keys])
-    overlap = np.all(np.maximum(lo[:, None], lo[None]) < np.minimum(hi[:, None], hi[None]), -1)
-    overlap &= _far_matrix(cliques)[np.ix_(keys, keys)]
+    a = np.maximum(lo[:, None], lo[None])  # each pair's overlap, (K, K, 3)
+    z = np.minimum(hi[:, None], hi[None])
+    pairs = np.argwhere(np.all(a < z, -1) & _far_matrix(cliques)[np.ix_(keys, keys)])
     out = dict(boxes)
     carved: dict[int, np.ndarray] = {}
-    for i, j in np.argwhere(overlap).tolist():
-        g, h = keys[i], keys[j]
-        glo, ghi, part = boxes[g]
-        hlo, hhi, other = boxes[h]
-        a = [max(glo[k], hlo[k]) for k in range(3)]
-        z = [min(ghi[k], hhi[k]) for k in range(3)]
-        if g not in carved:
-            carved[g] = part.copy()
-        theirs = other[a[0] - hlo[0]:z[0] - hlo[0], a[1] - hlo[1]:z[1] - hlo[1],
-                       a[2] - hlo[2]:z[2] - hlo[2]]
+    if not len(pairs):
+        return out
+    i, j = pairs[:, 0], pairs[:, 1]
+    a, z = a[i, j], z[i, j]
+    # each overlap in the carved group's box and in the other's, as lists: one pass of
+    # index arithmetic for every pair (a figure has some thirty, most of a few samples)
+    spans = zip(pairs.tolist(), (a - lo[i]).tolist(), (z - lo[i]).tolist(),
+                (a - lo[j]).tolist(), (z - lo[j]).tolist(), strict=True)
+    for (gi, hj), m0, m1, t0, t1 in spans:
+        g, h = keys[gi], keys[hj]
+        c = carved.get(g)
+        if c is None:
+            c = carved[g] = boxes[g][2].copy()
+        theirs = boxes[h][2][t0[0]:t1[0], t0[1]:t1[1], t0[2]:t1[2]]
         if h in signed:  # a carving (negative) ball pushes nothing outward
             theirs = np.maximum(theirs, 0.0)
-        carved[g][a[0] - glo[0]:z[0] - glo[0], a[1] - glo[1]:z[1] - glo[1],
-                  a[2] - glo[2]:z[2] - glo[2]] -= CARVE * theirs
+        c[m0[0]:m1[0], m0[1]:m1[1], m0[2]:m1[2]] -= CARVE * theirs
     for g, c in carved.items():
         np.maximum(c, 0.0, out=c)
         out[g] = (boxes[g][0], boxes[g][1], c)
@@ -194,58 +198,57 @@ def _ball_adder(bodies: Bodies, i: int, grid: Grid, lo: np.ndarray, hi: np.ndarr
     # leave the sum of the three squares, as the aligned formula computes it.
     aligned = np.abs(q[:, [0, 0, 1], [1, 2, 2]]).max(axis=1) < 1e-12
     q[aligned] *= np.eye(3)
-    q32 = (q.reshape(-1, 9)[:, [0, 1, 2, 4, 5, 8]] * _QUAD_WEIGHTS).astype(np.float32)
-    c32 = bodies.centers[i].astype(np.float32)
-    strength = bodies.strength.astype(np.float32)
-    unit = bodies.strength == 1.0
+    q9 = q.reshape(-1, 9)
     exps = bodies.exponent[i]
-    sizes = (hi - lo).tolist()
+    size = hi - lo
     kernels: dict[int, np.ndarray] = {}
-    classes: dict[int, list[int]] = {}
-    class_of = _batch_class(_BATCH_SIDES)
-    exps_l = exps.tolist()
-    for b in balls:
-        side = max(sizes[b])
-        if side < len(class_of) and exps_l[b] == 2.0:
-            classes.setdefault(class_of[side], []).append(b)
-    for batch in classes.values():
+    # Batch classes of the balls given, as whole arrays (a Python loop over a figure's
+    # couple of hundred balls cost more than the batches' arithmetic at coarse voxels).
+    idx = np.asarray(balls, dtype=np.intp)
+    side = size[idx].max(axis=1) if len(idx) else np.zeros(0, np.intp)
+    small = (side <= _BATCH_SIDES[-1]) & (exps[idx] == 2.0)
+    klass = np.searchsorted(_BATCH_SIDES, side)  # the first class whose bound holds it
+    strength = bodies.strength
+    unit = strength == 1.0
+    for c in range(len(_BATCH_SIDES)):
+        batch = idx[small & (klass == c)]
         if len(batch) < _BATCH_MIN:
             continue  # evaluated one by one when added
-        idx = np.array(batch)
-        pad = np.max([sizes[b] for b in batch], axis=0)
-        k = _quadric_kernels(grid, lo[idx], pad, c32[idx], q32[idx],
-                             None if unit[idx].all() else strength[idx])
-        for j, b in enumerate(batch):
-            s = sizes[b]
+        sizes = size[batch]
+        pad = sizes.max(axis=0)
+        k = _quadric_kernels(grid, lo[batch], pad,
+                             bodies.centers[i][batch].astype(np.float32),
+                             (q9[batch][:, [0, 1, 2, 4, 5, 8]] * _QUAD_WEIGHTS).astype(np.float32),
+                             None if unit[batch].all() else strength[batch].astype(np.float32))
+        for j, (b, s) in enumerate(zip(batch.tolist(), sizes.tolist(), strict=True)):
             kernels[b] = k[j, :s[0], :s[1], :s[2]]
 
     # One ball at a time: Python floats, as scalar maths on them is far cheaper than on
     # NumPy scalars.
     axes = [grid.axis(a) for a in range(3)]
-    centers = bodies.centers[i].tolist()
-    qs = q.reshape(-1, 9).tolist()
-    strength_l = bodies.strength.tolist()
+    centers = bodies.centers[i]
 
     def one(b: int, l0, h) -> np.ndarray:
-        cx, cy, cz = centers[b]
+        cx, cy, cz = centers[b].tolist()
         dx = axes[0][l0[0]:h[0]] - cx
         dy = axes[1][l0[1]:h[1]] - cy
         dz = axes[2][l0[2]:h[2]] - cz
-        if exps_l[b] != 2.0:
-            r2 = _superquadric(inv[b].astype(np.float32), dx, dy, dz, exps_l[b])
+        e = float(exps[b])
+        if e != 2.0:
+            r2 = _superquadric(inv[b].astype(np.float32), dx, dy, dz, e)
         elif aligned[b]:
-            qxx, _, _, _, qyy, _, _, _, qzz = qs[b]
+            qxx, _, _, _, qyy, _, _, _, qzz = q9[b].tolist()
             r2 = (qxx * dx * dx)[:, None, None] + (qyy * dy * dy)[None, :, None]
             r2 = r2 + (qzz * dz * dz)[None, None, :]
         else:
-            r2 = _quadratic(qs[b], dx, dy, dz)
+            r2 = _quadratic(q9[b].tolist(), dx, dy, dz)
         # (1 - r2)^3 clipped at the support; products, not powers (faster).
         np.subtract(1.0, r2, out=r2)
         np.maximum(r2, 0.0, out=r2)
         k = r2 * r2
         k *= r2
-        if strength_l[b] != 1.0:
-            k *= strength_l[b]
+        if not unit[b]:
+            k *= float(strength[b])
         return k
 
     def add(b: int, target: np.ndarray, offset, l0, h) -> None:
@@ -268,12 +271,6 @@ _BATCH_MAX_SIDE = 17
 _BATCH_MIN = 3
 #: Upper bounds of the box sides (the longest side) that make one batch.
 _BATCH_SIDES = (3, 5, 7, 10, 13, _BATCH_MAX_SIDE)
-
-
-@lru_cache(maxsize=4)
-def _batch_class(sides: tuple[int, ...]) -> list[int]:
-    """Batch class (index into ``sides``) of each box side from 0 to ``sides[-1]``."""
-    return [next(k for k, t in enumerate(sides) if side <= t) for side in range(sides[-1] + 1)]
 
 
 #: Q's six distinct entries (xx, xy, xz, yy, yz, zz), the cross terms doubled.

@@ -109,6 +109,14 @@ def quantize(vertices, faces, normals, *, level: int = 0) -> FigureBuffers:
     if f.size and (corners.min() < 0 or corners.max() >= len(v)):
         raise ValueError(f"faces must index the {len(v)} vertices (0 to {len(v) - 1}), "
                          f"got indices {int(corners.min())} to {int(corners.max())}")
+    return _quantize(v, f, n, level)
+
+
+def _quantize(v: np.ndarray, f: np.ndarray, n: np.ndarray, level: int) -> FigureBuffers:
+    """`quantize` of a mesh known to be well formed (the mesher's, in the pool's
+    workers): no checks, which cost a third of quantizing a coarse figure."""
+    v = np.asarray(v, dtype=np.float64)
+    n = np.asarray(n, dtype=np.float64)
     lo, hi = v.min(axis=0), v.max(axis=0)
     centre = (lo + hi) / 2
     boxed = centre.copy()

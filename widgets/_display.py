@@ -28,7 +28,7 @@ import numpy as np
 
 import humevo
 
-from ._buffers import FigureBuffers, quantize
+from ._buffers import FigureBuffers, _quantize
 
 #: Voxel size in metres of each level of detail, finest first. A figure in a grid of
 #: 12-16 is ~100 px tall (level 1, about 4,300 triangles), in a grid of 48 ~60 px (level
@@ -78,7 +78,7 @@ def display_buffers(genomes, levels: Sequence[int], mesh_options: dict | None = 
         rows = [i for i, k in enumerate(levels) if k == level]
         meshes = humevo.mesh(genomes[rows], resolution=LEVELS[level], **options)
         for i, m in zip(rows, meshes, strict=True):
-            out[i] = quantize(m.vertices, m.faces, m.normals, level=level)
+            out[i] = _quantize(m.vertices, m.faces, m.normals, level)  # the mesher's: well formed
     return out
 
 
