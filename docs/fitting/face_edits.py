@@ -18,15 +18,20 @@ smudges, and the larger eyes drawn for 5 mm read at 3 mm as puffy lids. The brow
 taller and weaker, so that the forehead above it stays convex (its top edge left a shallow
 groove, a band across the forehead at the judge's scale, at the female and young ends). The
 upper lip narrows from 3.8 to 3.2 cm (its corners had filled the cheeks beside the mouth into a
-muzzle); the lower lip, 3.8 cm, stands 2.5 mm further forward and 2 mm taller, so that it
-catches the light under a shaded line, as the base mesh's does. The line between them, 4.4 cm
-long and 9 mm tall, is a weak carve (a deep one draws a gash at 3 mm, and one carved deeper
-still opens a tunnel under the weak end's thinner mouth). Under the jaw, the front neck balls
-(the floor of the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the jaw's
-underside turns into the neck at a corner that shades, not a fillet. The nose gets wings (alae)
-beside a tip 2 mm wider, a broad base like the base mesh's (it read as a narrow finger); the
-philtrum's bump, a light speck over the mouth at export, goes. Running it twice changes nothing
-more.
+muzzle); the lower lip, 3.4 cm, stands 1 mm further forward than fitted and 1.5 mm taller, so
+that it catches the light under the line, as the base mesh's does, without the long shadow under
+it that a fuller one drew (the groove above the chin is weak for the same reason). The line
+between them, 5 cm long and 1.2 cm tall, is a weak carve: a deep one draws a gash at 3 mm, one
+carved deeper still opens a tunnel under the weak end's thinner mouth, and a thinner one breaks
+into dark teeth along the grid at the old and weak ends. A lower cheek on each side, fitted to
+the base mesh with every other head ball held (fit_region.py --segments head --keep ... --box
+1.50 1.60 0.08), fills the face beside the mouth, where sections at the mouth and the chin were
+up to 5 mm inside the base mesh's and the lips stood out of a narrow, pointed lower face. Under
+the jaw, the front neck balls (the floor of the mouth and the throat) move down and back by 1.2
+and 0.5 cm, so the jaw's underside turns into the neck at a corner that shades, not a fillet.
+The nose gets wings (alae) beside a tip 1 mm narrower and 1.5 mm shorter than fitted (wider, it
+read as a bulb at the judge's scale; narrower still, as a finger); the philtrum's bump, a light
+speck over the mouth at export, goes. Running it twice changes nothing more.
 """
 
 from __future__ import annotations
@@ -40,17 +45,21 @@ EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.024, 0.013],
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
                "center": [0.0335, 1.6265, 0.151], "radii": [0.021, 0.0075, 0.008],
                "strength": -0.7}
+LOWER_CHEEK = {"name": "lower_cheek", "segment": "head", "mirror": True,
+               "center": [0.0264, 1.5506, 0.107], "radii": [0.0204, 0.0229, 0.0175],
+               "strength": 0.6}
 NOSE_WING = {"name": "nose_wing", "segment": "head", "mirror": True,
              "center": [0.0135, 1.585, 0.137], "radii": [0.009, 0.008, 0.010], "strength": 0.45}
 DROPPED = ("eye_socket", "upper_lid", "philtrum")
 UPDATES = {
     "brow_ridge": {"radii": [0.0279, 0.017, 0.0165], "strength": 0.4},
     "eyeball": {"center": [0.034, 1.627, 0.129], "radii": [0.0145, 0.0085, 0.0125]},
-    "mouth_line": {"center": [0.0, 1.552, 0.160], "radii": [0.022, 0.0045, 0.007],
-                   "strength": -0.2},
-    "nose_tip": {"radii": [0.011, 0.0112, 0.0173]},
+    "mouth_line": {"center": [0.0, 1.552, 0.161], "radii": [0.025, 0.006, 0.008],
+                   "strength": -0.22},
+    "mentolabial_sulcus": {"strength": -0.08},
+    "nose_tip": {"radii": [0.0095, 0.0105, 0.0173]},
     "upper_lip": {"radii": [0.016, 0.0085, 0.011]},
-    "lower_lip": {"center": [0.0, 1.5435, 0.148], "radii": [0.019, 0.0075, 0.011]},
+    "lower_lip": {"center": [0.0, 1.5435, 0.1465], "radii": [0.017, 0.007, 0.0105]},
     "neck_153": {"center": [0.0, 1.528, 0.042], "radii": [0.030, 0.032, 0.040]},
     "throat": {"center": [0.0, 1.480, 0.038], "radii": [0.024, 0.036, 0.0175]},
 }
@@ -63,7 +72,8 @@ def edit(doc: dict) -> dict:
         balls[name].update(change)
     doc["metaballs"] = [m for m in doc["metaballs"] if m["name"] not in DROPPED]
     names = [m["name"] for m in doc["metaballs"]]
-    for ball, after in ((EYE_OPENING, "eyeball"), (NOSE_WING, "nose_tip")):
+    for ball, after in ((EYE_OPENING, "eyeball"), (LOWER_CHEEK, "cheekbone"),
+                        (NOSE_WING, "nose_tip")):
         if ball["name"] in names:
             doc["metaballs"][names.index(ball["name"])].update(ball)
         else:
