@@ -3,7 +3,7 @@
 Run::
 
     python docs/fitting/finger_edits.py IN.json OUT.json [--thicker 1.07] [--splay 0.85] \
-        [--curl 0]
+        [--curl 0] [--little-in 0]
 
 The base mesh's fingers, seen at export resolution beside the mesh itself, read thin and
 splayed (the blind judge: "thin splayed spidery hands"), partly because a surface of 5 mm
@@ -12,8 +12,10 @@ across its length by ``--thicker`` and turns the index, ring and little fingers 
 vertical through their knuckle towards the middle finger's direction, leaving ``--splay``
 of the angle between them; the middle finger stays. ``--curl`` (degrees) bends each of
 the four fingers towards the palm at its middle joint by that angle and at its last joint
-by half of it, as a relaxed hand is. Writes the shipped layout (one metaball a line). Run
-it once: it edits again each time.
+by half of it, as a relaxed hand is. ``--little-in`` (mm) moves the little finger's
+three balls that far across the palm towards the ring finger (+Z on the left hand, whose
+little finger lies at -Z), for a hand whose fingers lie together. Writes the shipped
+layout (one metaball a line). Run it once: it edits again each time.
 """
 
 from __future__ import annotations
@@ -87,7 +89,8 @@ def turned(ball: dict, pivot: np.ndarray, angle: float) -> dict:
     return out
 
 
-def edit(doc: dict, thicker: float = 1.07, splay: float = 0.85, curl: float = 0.0) -> dict:
+def edit(doc: dict, thicker: float = 1.07, splay: float = 0.85, curl: float = 0.0,
+         little_in: float = 0.0) -> dict:
     balls = {m["name"]: m for m in doc["metaballs"]}
     heading = {f: direction(balls, f) for f in FINGERS}
     new = {}
@@ -105,6 +108,11 @@ def edit(doc: dict, thicker: float = 1.07, splay: float = 0.85, curl: float = 0.
     if curl:
         for finger in FINGERS:
             new.update(curled({**balls, **new}, finger, np.radians(curl)))
+    for part in PHALANGES:
+        ball = dict(new[f"little_{part}"])
+        x, y, z = ball["center"]
+        ball["center"] = [x, y, round(z + little_in / 1000.0, 4)]
+        new[ball["name"]] = ball
     doc["metaballs"] = [new.get(m["name"], m) for m in doc["metaballs"]]
     return doc
 
@@ -116,9 +124,11 @@ def main(argv=None):
     ap.add_argument("--thicker", type=float, default=1.07)
     ap.add_argument("--splay", type=float, default=0.85)
     ap.add_argument("--curl", type=float, default=0.0, help="degrees at the middle joint")
+    ap.add_argument("--little-in", type=float, default=0.0,
+                    help="mm the little finger moves towards the ring finger")
     args = ap.parse_args(argv)
     with open(args.source, encoding="utf-8") as f:
-        doc = edit(json.load(f), args.thicker, args.splay, args.curl)
+        doc = edit(json.load(f), args.thicker, args.splay, args.curl, args.little_in)
     with open(args.out, "w", encoding="utf-8") as f:
         f.write(layout(doc))
     return 0
