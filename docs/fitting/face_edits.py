@@ -5,33 +5,38 @@ Run::
     python docs/fitting/face_edits.py IN.json OUT.json
 
 The ears move 3 cm forward to where the base mesh has them (their centre over the jaw's hinge,
-not behind it), become thinner and smaller (about 4.8 by 2.6 cm visible) and lie closer to the
-skull: their back edge turns out by 12 degrees, their top by 6. The eyes lose the two thin
-negative balls (eye socket, upper lid) that were thinner than a 5 mm voxel and came out as
-speckles; one carve in front of each eyeball (the eye opening), 4.2 cm long, 1.5 cm tall and
-strong, cuts an almond-shaped recess into the lid whose upper wall faces down and shades, as the
-base mesh's upper lid does, and whose floor faces forward and catches the light. The eyeball
-sits 2 mm behind its fitted place, inside the recess: 2 mm in front of it, it swelled the lid
-into a bulge that shaded along its lower rim, which read at the judge's scale as a squint with a
-puffy lower lid. These sizes are for the head's 3 mm export grid; at 5 mm they came out as
-smudges, and the larger eyes drawn for 5 mm read at 3 mm as puffy lids. The brow ridge is 8 mm
-taller and weaker, so that the forehead above it stays convex (its top edge left a shallow
-groove, a band across the forehead at the judge's scale, at the female and young ends). The
-upper lip narrows from 3.8 to 3.2 cm (its corners had filled the cheeks beside the mouth into a
-muzzle); the lower lip, 3.4 cm, stands 1 mm further forward than fitted and 1.5 mm taller, so
-that it catches the light under the line, as the base mesh's does, without the long shadow under
-it that a fuller one drew (the groove above the chin is weak for the same reason). The line
-between them, 5 cm long and 1.2 cm tall, is a weak carve: a deep one draws a gash at 3 mm, one
-carved deeper still opens a tunnel under the weak end's thinner mouth, and a thinner one breaks
-into dark teeth along the grid at the old and weak ends. A lower cheek on each side, fitted to
-the base mesh with every other head ball held (fit_region.py --segments head --keep ... --box
-1.50 1.60 0.08), fills the face beside the mouth, where sections at the mouth and the chin were
-up to 5 mm inside the base mesh's and the lips stood out of a narrow, pointed lower face. Under
-the jaw, the front neck balls (the floor of the mouth and the throat) move down and back by 1.2
-and 0.5 cm, so the jaw's underside turns into the neck at a corner that shades, not a fillet.
-The nose gets wings (alae) beside a tip 1 mm narrower and 1.5 mm shorter than fitted (wider, it
-read as a bulb at the judge's scale; narrower still, as a finger); the philtrum's bump, a light
-speck over the mouth at export, goes. Running it twice changes nothing more.
+not behind it) and become thinner and smaller (about 4.6 by 2.8 cm visible); their front edge
+sinks into the head and their back edge turns out by 28 degrees, their top by 6, so that they
+join the head along the front as a flap (glued on by their middle, with a groove all round, they
+read in 3/4 view as a disc standing off the head, like a headphone cup). The eyes lose the two
+thin negative balls (eye socket, upper lid) that were thinner than a 5 mm voxel and came out as
+speckles; one carve in front of each eyeball (the eye opening), 4 cm long and 1.3 cm tall, its
+outer corner 4 degrees lower than its inner, cuts a shallow almond-shaped recess into the lid
+whose upper wall faces down and shades, as the base mesh's upper lid does, and whose floor, the
+eyeball at its fitted place, faces forward and catches the light. In front of the lid the
+eyeball swelled it into a bulge that shaded along its lower rim, a squint with puffy lids at the
+judge's scale; a deeper recess read as a dark socket, and its wall, deepest at the inner corner
+beside the nose, drew the two upper lids down towards the nose into a frown (so the carve sits
+2.5 mm further out, the inner corner shallow, and the brow ridge 3 mm higher and 3 mm further
+out). These sizes are for the head's 3 mm export grid; at 5 mm they came out as smudges, and the
+larger eyes drawn for 5 mm read at 3 mm as puffy lids. The brow ridge is 8 mm taller and weaker,
+so that the forehead above it stays convex (its top edge left a shallow groove, a band across
+the forehead at the judge's scale, at the female and young ends). The upper lip narrows from 3.8
+to 3.2 cm (its corners had filled the cheeks beside the mouth into a muzzle); the lower lip, 3.4
+cm, stands 1 mm further forward than fitted and 1.5 mm taller, so that it catches the light
+under the line, as the base mesh's does, without the long shadow under it that a fuller one drew
+(the groove above the chin is weak for the same reason). The line between them, 5 cm long and
+1.2 cm tall, is a weak carve: a deep one draws a gash at 3 mm, one carved deeper still opens a
+tunnel under the weak end's thinner mouth, and a thinner one breaks into dark teeth along the
+grid at the old and weak ends. A lower cheek on each side, fitted to the base mesh with every
+other head ball held (fit_region.py --segments head --keep ... --box 1.50 1.60 0.08), fills the
+face beside the mouth, where sections at the mouth and the chin were up to 5 mm inside the base
+mesh's and the lips stood out of a narrow, pointed lower face. Under the jaw, the front neck
+balls (the floor of the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the jaw's
+underside turns into the neck at a corner that shades, not a fillet. The nose gets wings (alae)
+beside a tip 1 mm narrower and 1.5 mm shorter than fitted (wider, it read as a bulb at the
+judge's scale; narrower still, as a finger); the philtrum's bump, a light speck over the mouth
+at export, goes. Running it twice changes nothing more.
 """
 
 from __future__ import annotations
@@ -40,11 +45,11 @@ import sys
 
 from write_prototype import edit_file
 
-EAR = {"center": [0.080, 1.616, 0.034], "radii": [0.005, 0.024, 0.013],
-       "rotation_deg": [8.0, -12.0, -6.0], "strength": 0.65}
+EAR = {"center": [0.076, 1.614, 0.030], "radii": [0.0055, 0.023, 0.014],
+       "rotation_deg": [8.0, -28.0, -6.0], "strength": 0.65}
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
-               "center": [0.0335, 1.6265, 0.151], "radii": [0.021, 0.0075, 0.008],
-               "strength": -0.7}
+               "center": [0.036, 1.6265, 0.151], "radii": [0.020, 0.0065, 0.0075],
+               "rotation_deg": [0.0, 0.0, -4.0], "strength": -0.5}
 LOWER_CHEEK = {"name": "lower_cheek", "segment": "head", "mirror": True,
                "center": [0.0264, 1.5506, 0.107], "radii": [0.0204, 0.0229, 0.0175],
                "strength": 0.6}
@@ -52,8 +57,9 @@ NOSE_WING = {"name": "nose_wing", "segment": "head", "mirror": True,
              "center": [0.0135, 1.585, 0.137], "radii": [0.009, 0.008, 0.010], "strength": 0.45}
 DROPPED = ("eye_socket", "upper_lid", "philtrum")
 UPDATES = {
-    "brow_ridge": {"radii": [0.0279, 0.017, 0.0165], "strength": 0.4},
-    "eyeball": {"center": [0.034, 1.627, 0.129], "radii": [0.0145, 0.0085, 0.0125]},
+    "brow_ridge": {"center": [0.020, 1.6484, 0.122], "radii": [0.0279, 0.017, 0.0165],
+                   "strength": 0.4},
+    "eyeball": {"center": [0.034, 1.627, 0.131], "radii": [0.0145, 0.0085, 0.0125]},
     "mouth_line": {"center": [0.0, 1.552, 0.161], "radii": [0.025, 0.006, 0.008],
                    "strength": -0.22},
     "mentolabial_sulcus": {"strength": -0.08},
