@@ -764,12 +764,26 @@ def test_in_a_kernel_the_figures_are_drawn_after_the_cell_shows_the_widget():
     async def cell():
         evo = Evolver(population=3, seed=4)
         assert evo.display.genomes is None and evo.view.count == 0
+        # the settings and save panels are not made yet (nor the history's buttons)
+        assert not any(box.children for box in evo.panels.children)
+        assert evo.history.buttons == []
         await asyncio.sleep(0)
         return evo
 
     evo = asyncio.run(cell())
     assert all(evo.view.figure_buffers(i) is not None for i in range(3))
     np.testing.assert_array_equal(evo.display.genomes, evo.run.ask())
+    # the panels came after the figures: the browser makes models in the order it is sent
+    # them, and models ahead of the figures delay the first picture
+    from ipywidgets.widgets.widget import _instances
+
+    made = list(_instances)
+    assert [box.children for box in evo.panels.children] == [(evo.settings_panel,),
+                                                             (evo.saving,)]
+    last_figure = max(made.index(evo.view._cells[i].geometry.model_id) for i in range(3))
+    assert made.index(evo.settings_panel.model_id) > last_figure
+    assert made.index(evo.saving.model_id) > last_figure
+    assert len(evo.history.buttons) == 1  # one generation so far
 
 
 def test_a_pick_is_answered_before_the_picker_is_cleared_and_is_not_echoed():

@@ -29,8 +29,11 @@ class _EvolverCallbacks:
     @reported("message")
     def _first_draw(self) -> None:
         """The first population, drawn once the cell that made the widget has shown it."""
-        if self.display.genomes is None:  # (unless something in that cell drew it)
-            self._show_population()
+        try:
+            if self.display.genomes is None:  # (unless something in that cell drew it)
+                self._show_population()
+        finally:
+            self._build_panels()  # after the figures (see Evolver.__init__)
 
     @reported("message")
     def _on_confirm(self, _button) -> None:

@@ -107,25 +107,27 @@ class Evolver(_EvolverCallbacks, W.VBox):
 
         self._build_view()
         self._build_actions()
-        self.settings_panel = SettingsPanel(run)
         self.editor = GeneEditor(layout=W.Layout(display="none", border="1px solid #3d8bfd",
                                                  padding="4px"))
         self.editor_message = W.HTML(layout=W.Layout(margin="0 0 0 10px", flex="1 1 auto"))
         self.editor.buttons.children += (self.editor_message,)
-        self.saving = SavePanel(run.path or "humevo-session.json")
-        self.messages = Messages({"message": self.message, "editor": self.editor_message,
-                                  "saving": self.saving.message,
-                                  "session": self.saving.session_message}, self.output)
+        self.messages = Messages({"message": self.message, "editor": self.editor_message},
+                                 self.output)
         self._wire()
 
-        panels = W.Accordion(children=[self.settings_panel, self.saving],
-                             titles=("Settings", "Save figures and session"))
+        # The two panels (some 70 models) are made after the first figures are sent, or
+        # when first opened or used: the browser makes every model it is sent before the
+        # ones sent after it, so models ahead of the figures delay the first picture.
+        self._panels = None
+        self.panels = W.Accordion(children=[W.VBox(), W.VBox()],
+                                  titles=("Settings", "Save figures and session"))
+        self.panels.observe(lambda _change: self._build_panels(), names=["selected_index"])
         super().__init__(children=[
             W.HTML(_CSS), self.history, self.view.renderer,
             W.HBox([self.play, self.frame, self.reset_view_button, self.view.row_picker,
                     self.pose_picker]),
             self.actions,
-            self.editor, panels, self.output,
+            self.editor, self.panels, self.output,
         ], layout=W.Layout(width="100%"))
         self.add_class("humevo-evolver")
         # In a kernel the widget is displayed when the cell ends: draw the figures from its
@@ -183,16 +185,37 @@ class Evolver(_EvolverCallbacks, W.VBox):
         self.history.forward_button.on_click(self._on_forward)
         self.reset_view_button.on_click(self._on_reset_view)
         self.confirm_bar.yes.on_click(self._on_confirm)
-        self.settings_panel.on_change(self._on_setting_change)
         self.editor.apply_button.on_click(self._on_apply_edit)
         self.editor.close_button.on_click(self._on_close_editor)
         self.editor.save_button.on_click(self._on_save_this)
         self.editor.observe(self._on_editor_genome, names=["genome"])
-        self.saving.save_selected_button.on_click(self._on_save_selected)
-        self.saving.save_session_button.on_click(self._on_save_session)
         self.view.on_pick(self._on_pick)
         self.pose_picker.observe(self._on_pose_change, names=["value"])
         self.observe(self._on_marks_change, names=["selected", "rejected", "editing"])
+
+    def _build_panels(self) -> tuple[SettingsPanel, SavePanel]:
+        """The settings and save panels, made and wired on first use."""
+        if self._panels is None:
+            settings = SettingsPanel(self.run)
+            saving = SavePanel(self.run.path or "humevo-session.json")
+            self._panels = (settings, saving)
+            settings.on_change(self._on_setting_change)
+            saving.save_selected_button.on_click(self._on_save_selected)
+            saving.save_session_button.on_click(self._on_save_session)
+            self.messages.boxes.update(saving=saving.message, session=saving.session_message)
+            for box, panel in zip(self.panels.children, self._panels, strict=True):
+                box.children = (panel,)
+        return self._panels
+
+    @property
+    def settings_panel(self) -> SettingsPanel:
+        """The *Settings* panel (GA settings in plain words)."""
+        return self._build_panels()[0]
+
+    @property
+    def saving(self) -> SavePanel:
+        """The *Save figures and session* panel."""
+        return self._build_panels()[1]
 
     # ------------------------------------------------------------------ public API
 

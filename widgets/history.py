@@ -109,16 +109,13 @@ class HistoryStrip(W.HBox):
         self.forward_button = W.Button(description="Forward", icon="arrow-right",
                                        tooltip="Go forward again to a generation you left",
                                        layout=W.Layout(width="100px"))
-        self._targets: list[int | None] = [None] * STRIP
-        self.buttons = []
-        for k in range(STRIP):
-            button = W.Button(layout=W.Layout(width="auto", min_width="34px",
-                                              padding="0 6px", display="none"))
-            button.on_click(lambda _b, k=k: self._clicked(k))
-            self.buttons.append(button)
+        self._targets: list[int | None] = []
+        #: The generation buttons, made as the line grows (up to STRIP): three models
+        #: each, which the browser makes before it draws the first figures.
+        self.buttons: list[W.Button] = []
         self.more = W.HTML("&hellip;", layout=W.Layout(display="none"))
         super().__init__([W.HTML("<b>History</b>", layout=W.Layout(margin="0 6px 0 0")),
-                          self.back_button, self.forward_button, self.more, *self.buttons],
+                          self.back_button, self.forward_button, self.more],
                          layout=W.Layout(align_items="center", flex_flow="row wrap"))
         self.add_class("humevo-history")
 
@@ -133,7 +130,14 @@ class HistoryStrip(W.HBox):
             start = max(0, line.index(current) - STRIP // 2)
             shown = line[start:start + STRIP]
         self.more.layout.display = None if shown[0] != line[0] else "none"
-        self._targets = shown + [None] * (STRIP - len(shown))
+        if len(shown) > len(self.buttons):
+            for k in range(len(self.buttons), len(shown)):
+                button = W.Button(layout=W.Layout(width="auto", min_width="34px",
+                                                  padding="0 6px", display="none"))
+                button.on_click(lambda _b, k=k: self._clicked(k))
+                self.buttons.append(button)
+            self.children = (*self.children[:4], *self.buttons)
+        self._targets = shown + [None] * (len(self.buttons) - len(shown))
         with self.hold_sync():
             for button, index in zip(self.buttons, self._targets, strict=True):
                 if index is None:
