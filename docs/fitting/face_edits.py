@@ -22,21 +22,24 @@ out). These sizes are for the head's 3 mm export grid; at 5 mm they came out as 
 larger eyes drawn for 5 mm read at 3 mm as puffy lids. The brow ridge is 8 mm taller and weaker,
 so that the forehead above it stays convex (its top edge left a shallow groove, a band across
 the forehead at the judge's scale, at the female and young ends). The upper lip narrows from 3.8
-to 3.2 cm (its corners had filled the cheeks beside the mouth into a muzzle); the lower lip, 3.4
-cm, stands 1 mm further forward than fitted and 1.5 mm taller, so that it catches the light
-under the line, as the base mesh's does, without the long shadow under it that a fuller one drew
-(the groove above the chin is weak for the same reason). The line between them, 5 cm long and
-1.2 cm tall, is a weak carve: a deep one draws a gash at 3 mm, one carved deeper still opens a
-tunnel under the weak end's thinner mouth, and a thinner one breaks into dark teeth along the
-grid at the old and weak ends. A lower cheek on each side, fitted to the base mesh with every
-other head ball held (fit_region.py --segments head --keep ... --box 1.50 1.60 0.08), fills the
-face beside the mouth, where sections at the mouth and the chin were up to 5 mm inside the base
-mesh's and the lips stood out of a narrow, pointed lower face. Under the jaw, the front neck
-balls (the floor of the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the jaw's
-underside turns into the neck at a corner that shades, not a fillet. The nose gets wings (alae)
-beside a tip 1 mm narrower and 1.5 mm shorter than fitted (wider, it read as a bulb at the
-judge's scale; narrower still, as a finger); the philtrum's bump, a light speck over the mouth
-at export, goes. Running it twice changes nothing more.
+to 3.2 cm (its corners had filled the cheeks beside the mouth into a muzzle) and stands 5.5 mm
+further forward, 3 mm in front of the lower lip, as the base mesh's does: its underside faces
+down and shades, which draws the mouth's line at the judge's scale in front and in 3/4 view
+(with the lower lip in front, the line was a carve alone, which broke into dots along the grid
+in 3/4). The lower lip, 3.4 cm, is 1.5 mm taller than fitted, so that it catches the light under
+the line, without the long shadow under it that a fuller one drew (the groove above the chin is
+weak for the same reason). The line between them, 5 cm long and 1.2 cm tall, is a weak carve: a
+deep one draws a gash at 3 mm, one carved deeper still opens a tunnel under the weak end's
+thinner mouth, and a thinner one breaks into dark teeth along the grid at the old and weak ends.
+A lower cheek on each side, fitted to the base mesh with every other head ball held
+(fit_region.py --segments head --keep ... --box 1.50 1.60 0.08), fills the face beside the
+mouth, where sections at the mouth and the chin were up to 5 mm inside the base mesh's and the
+lips stood out of a narrow, pointed lower face. Under the jaw, the front neck balls (the floor
+of the mouth and the throat) move down and back by 1.2 and 0.5 cm, so the jaw's underside turns
+into the neck at a corner that shades, not a fillet. The nose gets wings (alae) beside a tip 1
+mm narrower and 1.5 mm shorter than fitted (wider, it read as a bulb at the judge's scale;
+narrower still, as a finger); the philtrum's bump, a light speck over the mouth at export, goes.
+Running it twice changes nothing more.
 """
 
 from __future__ import annotations
@@ -64,8 +67,8 @@ UPDATES = {
                    "strength": -0.22},
     "mentolabial_sulcus": {"strength": -0.08},
     "nose_tip": {"radii": [0.0095, 0.0105, 0.0173]},
-    "upper_lip": {"radii": [0.016, 0.0085, 0.011]},
-    "lower_lip": {"center": [0.0, 1.5435, 0.1465], "radii": [0.017, 0.007, 0.0105]},
+    "upper_lip": {"center": [0.0, 1.5595, 0.148], "radii": [0.016, 0.0085, 0.011]},
+    "lower_lip": {"center": [0.0, 1.5435, 0.145], "radii": [0.017, 0.007, 0.0105]},
     "neck_153": {"center": [0.0, 1.528, 0.042], "radii": [0.030, 0.032, 0.040]},
     "throat": {"center": [0.0, 1.480, 0.038], "radii": [0.024, 0.036, 0.0175]},
 }
