@@ -5,16 +5,40 @@ from __future__ import annotations
 import functools
 import os
 
-from .controls import taste_text
+from .controls import SettingsPanel, taste_text
 from .history import record_names
 from .messages import reported
-from .saving import saved_text
+from .saving import SavePanel, saved_text
 
 
 class _EvolverCallbacks:
     """The callbacks half of :class:`~humevo.widgets.evolver.Evolver`: each turns one event
     (a button, a figure picked, a setting changed) into calls of the widget's public API,
     with any error shown beside the control that caused it."""
+
+    def _build_panels(self) -> tuple[SettingsPanel, SavePanel]:
+        """The settings and save panels, made and wired on first use."""
+        if self._panels is None:
+            settings = SettingsPanel(self.run)
+            saving = SavePanel(self.run.path or "humevo-session.json")
+            self._panels = (settings, saving)
+            settings.on_change(self._on_setting_change)
+            saving.save_selected_button.on_click(self._on_save_selected)
+            saving.save_session_button.on_click(self._on_save_session)
+            self.messages.boxes.update(saving=saving.message, session=saving.session_message)
+            for box, panel in zip(self.panels.children, self._panels, strict=True):
+                box.children = (panel,)
+        return self._panels
+
+    @property
+    def settings_panel(self) -> SettingsPanel:
+        """The *Settings* panel (GA settings in plain words)."""
+        return self._build_panels()[0]
+
+    @property
+    def saving(self) -> SavePanel:
+        """The *Save figures and session* panel."""
+        return self._build_panels()[1]
 
     def _guarded(self, action, question: str | None = None) -> None:
         """Run ``action`` now, or after a Yes when it would drop an edit (or ``question``)."""

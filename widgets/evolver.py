@@ -25,11 +25,11 @@ from ._callbacks import _EvolverCallbacks
 from ._coalesce import _running_loop
 from ._figures import FigureDisplay, figure_width
 from ._three import CELL_GAP, FRAMES, PopulationView
-from .controls import ActionBar, SettingsPanel, taste_text
+from .controls import ActionBar, taste_text
 from .editor import GeneEditor
 from .history import HistoryStrip, forward_of, hand_edited, kept_parents, lineage, record_names
 from .messages import Messages, reported
-from .saving import SavePanel, write_figure
+from .saving import write_figure
 
 CLICK_MODES = ("select", "reject", "edit")
 _SETTING_NAMES = frozenset(f.name for f in dataclasses.fields(Settings))
@@ -192,30 +192,6 @@ class Evolver(_EvolverCallbacks, W.VBox):
         self.view.on_pick(self._on_pick)
         self.pose_picker.observe(self._on_pose_change, names=["value"])
         self.observe(self._on_marks_change, names=["selected", "rejected", "editing"])
-
-    def _build_panels(self) -> tuple[SettingsPanel, SavePanel]:
-        """The settings and save panels, made and wired on first use."""
-        if self._panels is None:
-            settings = SettingsPanel(self.run)
-            saving = SavePanel(self.run.path or "humevo-session.json")
-            self._panels = (settings, saving)
-            settings.on_change(self._on_setting_change)
-            saving.save_selected_button.on_click(self._on_save_selected)
-            saving.save_session_button.on_click(self._on_save_session)
-            self.messages.boxes.update(saving=saving.message, session=saving.session_message)
-            for box, panel in zip(self.panels.children, self._panels, strict=True):
-                box.children = (panel,)
-        return self._panels
-
-    @property
-    def settings_panel(self) -> SettingsPanel:
-        """The *Settings* panel (GA settings in plain words)."""
-        return self._build_panels()[0]
-
-    @property
-    def saving(self) -> SavePanel:
-        """The *Save figures and session* panel."""
-        return self._build_panels()[1]
 
     # ------------------------------------------------------------------ public API
 
