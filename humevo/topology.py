@@ -262,18 +262,23 @@ def _components(a: np.ndarray, b: np.ndarray, n: int) -> int:
 
 def merged(boxes: list) -> list:
     """Boxes ``(lo, hi)``, those that overlap merged into their bounding box (arrays)."""
-    out = [[np.asarray(lo), np.asarray(hi)] for lo, hi in boxes]
+    # Python ints: a figure has a few dozen boxes at coarse voxels, and a pair's test on
+    # 3-element arrays cost more than the rest of its speck search
+    out = [(list(map(int, lo)), list(map(int, hi))) for lo, hi in boxes]
     k = 0
     while k < len(out):
         lo, hi = out[k]
         for j in range(k + 1, len(out)):
-            if np.all(np.maximum(lo, out[j][0]) < np.minimum(hi, out[j][1])):
-                out[k] = [np.minimum(lo, out[j][0]), np.maximum(hi, out[j][1])]
+            jlo, jhi = out[j]
+            if max(lo[0], jlo[0]) < min(hi[0], jhi[0]) and max(lo[1], jlo[1]) < min(
+                    hi[1], jhi[1]) and max(lo[2], jlo[2]) < min(hi[2], jhi[2]):
+                out[k] = ([min(a, b) for a, b in zip(lo, jlo, strict=True)],
+                          [max(a, b) for a, b in zip(hi, jhi, strict=True)])
                 del out[j]
                 break
         else:
             k += 1  # box k overlaps none after it (nor, merged, any before it)
-    return out
+    return [[np.array(lo, np.intp), np.array(hi, np.intp)] for lo, hi in out]
 
 
 def handle_boxes(bodies: Bodies, field: np.ndarray, boxes, grow: int = 0, *,
