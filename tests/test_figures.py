@@ -48,35 +48,6 @@ def test_only_changed_figures_are_sent_and_progress_counts_them(display, monkeyp
     assert calls == [(0, 6), (1, 6), (5, 6), (6, 6)]
 
 
-def test_geometry_is_made_as_each_figure_comes_and_closed_if_never_shown(display, monkeypatch):
-    # a burst only puts in their cells the geometries made while the pool meshed the rest
-    monkeypatch.setattr(_figures, "FLUSH_S", 1e9)
-    view, made = display.view, []
-    make = view.make_geometry
-    monkeypatch.setattr(view, "make_geometry", lambda b: made.append(make(b)) or made[-1])
-    display.show(humevo.random_genomes(3, rng=1))
-    assert [view._cells[i].geometry for i in range(3)] == made
-    assert all(g.comm is not None for g in made)
-    # the pool fails after two figures: the first was shown at once, the second's
-    # geometry made and waiting for its burst is closed, not left open in the browser
-    real = display.pool.buffers
-
-    def failing(*args, **kwargs):
-        stream = real(*args, **kwargs)
-        yield next(stream)
-        yield next(stream)
-        raise RuntimeError("a worker died")
-
-    monkeypatch.setattr(display.pool, "buffers", failing)
-    made.clear()
-    with pytest.raises(RuntimeError, match="a worker died"):
-        display.show(humevo.random_genomes(3, rng=2))
-    shown, waiting = made
-    assert view._cells[0].geometry is shown and shown.comm is not None
-    assert waiting.comm is None and all(a.comm is None for a in waiting.attributes.values())
-    assert waiting not in [c.geometry for c in view._cells]
-
-
 def test_a_growing_view_fills_its_first_cells_before_it_makes_the_others(display):
     # The browser draws a cell only once it has made all the cells it was sent: the
     # first figures go out before the view makes the rest of a large grid.
@@ -84,8 +55,7 @@ def test_a_growing_view_fills_its_first_cells_before_it_makes_the_others(display
     genomes = humevo.random_genomes(n, rng=2)
     view, made = display.view, []
     set_figure = view.set_figure
-    view.set_figure = lambda i, b, *made_geometry: (made.append((i, len(view._cells))),
-                                                    set_figure(i, b, *made_geometry))
+    view.set_figure = lambda i, b: (made.append((i, len(view._cells))), set_figure(i, b))
     calls = []
     sent = display.show(genomes, progress=lambda done, total: calls.append((done, total)))
     assert [i for i, _ in made] == list(range(n))

@@ -292,10 +292,8 @@ class _Cell:
         elif self.spin.geometry is not geometry:
             self.spin.geometry = geometry
 
-    def set_buffers(self, buffers: FigureBuffers, spinning: bool = False,
-                    geometry=None) -> list:
-        """Show ``buffers`` (in ``geometry``, :func:`figure_geometry` of them, made now
-        when not given); returns models for the caller to close now.
+    def set_buffers(self, buffers: FigureBuffers, spinning: bool = False) -> list:
+        """Show ``buffers``; returns models for the caller to close now.
 
         Each figure comes in new geometries (:func:`figure_geometry`): the browser makes
         them and sends nothing back, where replacing the arrays of existing attributes
@@ -312,9 +310,7 @@ class _Cell:
             old += [self.spin_geometry, self.spin_geometry.index]
         close, self._retired = self._retired, old
         # the lighter geometry is made when the figure spins (most generations never do)
-        if geometry is None:
-            geometry = figure_geometry(buffers)
-        self.geometry, self._light, self.spin_geometry = geometry, light, None
+        self.geometry, self._light, self.spin_geometry = figure_geometry(buffers), light, None
         self.buffers = buffers
         self._place(visible=True, geometry=self.geometry)
         if self.outline.visible:

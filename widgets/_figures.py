@@ -170,34 +170,24 @@ class FigureDisplay:
         # come at most every FLUSH_S: the browser draws the whole grid again after each
         # burst (on software WebGL a frame and a page composite, 60-200 ms of its CPU,
         # taken from the meshing), so a generation costs a few frames, not one a figure.
-        # Each figure's geometry models are made as it comes, while the pool meshes the
-        # rest (the browser makes them meanwhile and draws no frame for them: they are in
-        # no scene yet); a burst then only puts them in their cells. Made in the burst,
-        # they were three quarters of the kernel's own time and all came after the last
-        # figure was meshed.
         wave, pending, flushed = 1, [], None
-        try:
-            for k, buffers in stream:
-                pending.append((todo[k], buffers, self.view.make_geometry(buffers)))
-                now = time.monotonic()
-                if flushed is None or (len(pending) >= wave and now - flushed >= FLUSH_S):
-                    done += self._flush(pending, progress, count, done)
-                    pending, flushed, wave = [], now, GROWTH * wave
-                nbytes += buffers.nbytes
-            if pending:
-                self._flush(pending, progress, count, done)
-                pending = []
-        finally:
-            for _, _, geometry in pending:  # made, but an error came before they were shown
-                self.view.discard_geometry(geometry)
+        for k, buffers in stream:
+            pending.append((todo[k], buffers))
+            now = time.monotonic()
+            if flushed is None or (len(pending) >= wave and now - flushed >= FLUSH_S):
+                done += self._flush(pending, progress, count, done)
+                pending, flushed, wave = [], now, GROWTH * wave
+            nbytes += buffers.nbytes
+        if pending:
+            self._flush(pending, progress, count, done)
         return nbytes
 
     def _flush(self, pending, progress, total, done) -> int:
         # One frame for the burst: drawn as its messages arrive, a burst of 32 figures
         # took the browser several frames of the whole grid (software WebGL).
         with self.view.batch():
-            for index, buffers, geometry in pending:
-                self.view.set_figure(index, buffers, geometry)
+            for index, buffers in pending:
+                self.view.set_figure(index, buffers)
         if progress is not None:
             progress(done + len(pending), total)
         return len(pending)

@@ -42,10 +42,8 @@ from ._cell import (  # noqa: F401 - names that lived here, imported back
     _Attribute,
     _Cell,
     _label_scale,
-    _models,
     _no_geometry,
     figure_arrays,
-    figure_geometry,
     payload_bytes,
 )
 from ._layout import (  # noqa: F401 - names that lived here, imported back
@@ -285,33 +283,15 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
                 for model in self._cells[i].set_buffers(b, spinning=self._spinning):
                     model.close()
 
-    def set_figure(self, index: int, buffers: FigureBuffers, geometry=None) -> None:
-        """Replace the geometry of figure ``index``.
-
-        ``geometry``: the one :meth:`make_geometry` made for ``buffers`` earlier (default:
-        one is made now).
-        """
+    def set_figure(self, index: int, buffers: FigureBuffers) -> None:
+        """Replace the geometry of figure ``index``."""
         self._check_index(index)
         if not isinstance(buffers, FigureBuffers):
             raise TypeError(f"buffers must be FigureBuffers, got {type(buffers).__name__}")
-        cell = self._cells[index]
-        for model in cell.set_buffers(buffers, spinning=self._spinning, geometry=geometry):
+        for model in self._cells[index].set_buffers(buffers, spinning=self._spinning):
             model.close()
         if self._cells[index].width + CELL_GAP > self._cell_width + 1e-9:
             self.set_cell_width(self._cells[index].width + CELL_GAP)  # arms never overlap
-
-    def make_geometry(self, buffers: FigureBuffers):
-        """The geometry models of ``buffers``, made now and drawn nowhere until passed to
-        :meth:`set_figure` (the browser makes them meanwhile and draws no frame for
-        them); one that will not be shown is handed to :meth:`discard_geometry`."""
-        if not isinstance(buffers, FigureBuffers):
-            raise TypeError(f"buffers must be FigureBuffers, got {type(buffers).__name__}")
-        return figure_geometry(buffers)
-
-    def discard_geometry(self, geometry) -> None:
-        """Close the models of a geometry from :meth:`make_geometry` never shown."""
-        for model in _models(geometry):
-            model.close()
 
     def set_cell_width(self, width: float) -> None:
         """Make grid cells ``width`` metres wide (the widest figure plus `CELL_GAP`).
