@@ -4,17 +4,18 @@ Run::
 
     python docs/fitting/face_edits.py IN.json OUT.json
 
-The ears move 3 cm forward to where the base mesh has them (their centre over the jaw's hinge,
-not behind it) and become thinner and smaller (about 4.6 by 2.8 cm visible); their front edge
-sinks into the head and their back edge turns out by 28 degrees, their top by 6, so that they
-join the head along the front as a flap (glued on by their middle, with a groove all round, they
-read in 3/4 view as a disc standing off the head, like a headphone cup). A carve in the
-lower front of each ear's outer face, the concha, leaves a dark hollow there in 3/4 view, as the
-base mesh's ear shows. The eyes lose the two thin negative balls (eye socket, upper lid) that
-were thinner than a 5 mm voxel and came out as speckles; one carve in front of each eyeball (the
-eye opening), 4 cm long and 1.3 cm tall, its outer corner 4 degrees lower than its inner, cuts a
-shallow almond-shaped recess into the lid whose upper wall faces down and shades, as the base
-mesh's upper lid does, and whose floor, the eyeball at its fitted place, faces forward and
+The ears sit where the base mesh has them: horizontal and sagittal sections through them overlap
+the base mesh's ear (placed 1.7 cm further back and 7 mm higher, they read in 3/4 view as a knob
+far back on the head). They become thinner and smaller (about 4.6 by 2.8 cm visible); their
+front edge sinks into the head and their back edge turns out by 28 degrees, their top by 6, so
+that they join the head along the front as a flap (glued on by their middle, with a groove all
+round, they read in 3/4 view as a disc standing off the head, like a headphone cup). A carve in
+the lower front of each ear's outer face, the concha, leaves a dark hollow there in 3/4 view, as
+the base mesh's ear shows. The eyes lose the two thin negative balls (eye socket, upper lid)
+that were thinner than a 5 mm voxel and came out as speckles; one carve in front of each eyeball
+(the eye opening), 4 cm long and 1.3 cm tall, its outer corner 4 degrees lower than its inner,
+cuts a shallow almond-shaped recess into the lid whose upper wall faces down and shades, as the
+base mesh's upper lid does, and whose floor, the eyeball at its fitted place, faces forward and
 catches the light. In front of the lid the eyeball swelled it into a bulge that shaded along its
 lower rim, a squint with puffy lids at the judge's scale; a deeper recess read as a dark socket,
 and its wall, deepest at the inner corner beside the nose, drew the two upper lids down towards
@@ -49,7 +50,7 @@ import sys
 
 from write_prototype import edit_file
 
-EAR = {"center": [0.076, 1.614, 0.030], "radii": [0.0055, 0.023, 0.014],
+EAR = {"center": [0.076, 1.607, 0.047], "radii": [0.0055, 0.023, 0.014],
        "rotation_deg": [8.0, -28.0, -6.0], "strength": 0.65}
 EYE_OPENING = {"name": "eye_opening", "segment": "head", "mirror": True,
                "center": [0.036, 1.6265, 0.151], "radii": [0.020, 0.0065, 0.0075],
@@ -58,7 +59,7 @@ LOWER_CHEEK = {"name": "lower_cheek", "segment": "head", "mirror": True,
                "center": [0.0264, 1.5506, 0.107], "radii": [0.0204, 0.0229, 0.0175],
                "strength": 0.6}
 CONCHA = {"name": "concha", "segment": "head", "mirror": True,
-          "center": [0.0815, 1.609, 0.036], "radii": [0.005, 0.011, 0.008],
+          "center": [0.0815, 1.602, 0.053], "radii": [0.005, 0.011, 0.008],
           "rotation_deg": [8.0, -28.0, -6.0], "strength": -0.7}
 NOSE_WING = {"name": "nose_wing", "segment": "head", "mirror": True,
              "center": [0.0135, 1.585, 0.137], "radii": [0.009, 0.008, 0.010], "strength": 0.45}
