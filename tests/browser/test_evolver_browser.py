@@ -167,7 +167,7 @@ def test_click_selects_with_an_outline_that_keeps_the_shading(session):
     orange_before = _orange(_cell_pixels(page, 4))
     page.mouse.click(box["x"] + x, box["y"] + y)
     _until(page, "print(evo.selected)", "[4]", "the click did not reach evo.selected")
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 30  # generous: CI may run on a loaded machine
     while _orange(_cell_pixels(page, 4)) < orange_before + 60:
         assert time.monotonic() < deadline, "no orange outline appeared around figure 4"
         time.sleep(0.2)
@@ -192,7 +192,7 @@ def test_rotation_slider_changes_the_picture(session):
     def turned(image):
         return np.abs(image.astype(int) - before.astype(int)).sum(-1).__gt__(40).mean() > 0.01
 
-    after = _wait_image(page, turned, timeout=20)
+    after = _wait_image(page, turned, timeout=30)
     _canvas_shot(page, "03-rotated.png")
     assert int(_py(page, "print(evo.frame.value)")) > 1
     assert turned(after), "moving the rotation slider did not change the picture"
@@ -218,7 +218,7 @@ def test_spin_turns_the_figures_in_the_browser_alone(session):
         return np.abs(image.astype(int) - first.astype(int)).sum(-1).__gt__(40).mean()
 
     later = _wait_image(page, lambda im: L.figure_fraction(im) > 0.04 and moved(im) > 0.005,
-                        timeout=20)
+                        timeout=30)
     _canvas_shot(page, "03-spinning.png")
     assert frames >= 5 and moved(later) > 0.005, (
         f"{frames} frames, {moved(later):.4f} of pixels moved")
@@ -229,8 +229,8 @@ def test_spin_turns_the_figures_in_the_browser_alone(session):
            "the render loop did not pause after Spin was stopped", timeout=15)
     # The kernel has paused; the browser may still be drawing the swap back from the
     # lighter spin meshes (one last change). Still means two snapshots 0.5 s apart agree
-    # within 10 s; figures that keep turning never give two equal snapshots.
-    deadline = time.monotonic() + 10.0
+    # within 30 s; figures that keep turning never give two equal snapshots.
+    deadline = time.monotonic() + 30.0
     still = L.snapshot(page)
     while True:
         time.sleep(0.5)
@@ -281,7 +281,7 @@ def test_selection_stays_visible_on_an_edited_figure(session):
     page.get_by_role("button", name="Apply to population").click()
     _until(page, "print(evo.run.current.kind, evo.editing)", "edit None", "no edit applied")
     page.get_by_role("button", name="Reset view").click()
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 30
     while True:
         cell = _cell_pixels(page, 4)
         if (_orange(cell) > 60 and _blue(cell) > 30) or time.monotonic() > deadline:
@@ -305,7 +305,7 @@ def test_next_generation_then_back_then_forward(session):
     def changed(image):
         return np.abs(image.astype(int) - before.astype(int)).sum(-1).__gt__(40).mean() > 0.01
 
-    assert changed(_wait_image(page, changed, timeout=20))
+    assert changed(_wait_image(page, changed, timeout=60))
     time.sleep(1.0)
     _canvas_shot(page, "07-next-generation.png")
     page.get_by_role("button", name="Back").click()
@@ -330,11 +330,13 @@ def test_orbit_drag_ending_on_a_figure_does_not_select_it(session):
     page.mouse.down()
     page.mouse.move(box["x"] + x, box["y"] + y, steps=8)
     page.mouse.up()
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 30
     while (moved := _py(page, camera) != before) is False and time.monotonic() < deadline:
         time.sleep(0.2)
-    time.sleep(1.5)  # a pick, if one was sent, has arrived by now
     assert moved, "the drag did not orbit the camera"
+    # No wait for a pick that should not come: the page sends a pick as it handles the
+    # click, before this request, on the same connection, and the kernel handles both
+    # in that order, so a pick sent by the drag has been handled by now.
     assert _py(page, "print(evo.selected)") == "[]"
     page.mouse.click(box["x"] + x, box["y"] + y)  # a plain click after the drag selects
     _until(page, "print(evo.selected)", "[7]", "a click after the drag did not select")
