@@ -101,8 +101,8 @@ def sample(bodies: Bodies, i: int, grid: Grid, parts: dict | None = None) -> np.
         if len(inside) == 1:
             clo, chi, acc = inside[0]
         else:
-            clo = [min(m[0][a] for m in inside) for a in range(3)]
-            chi = [max(m[1][a] for m in inside) for a in range(3)]
+            clo = list(map(min, *(m[0] for m in inside)))
+            chi = list(map(max, *(m[1] for m in inside)))
             acc = np.zeros((chi[0] - clo[0], chi[1] - clo[1], chi[2] - clo[2]), np.float32)
             for glo, ghi, part in inside:
                 acc[glo[0] - clo[0]:ghi[0] - clo[0], glo[1] - clo[1]:ghi[1] - clo[1],

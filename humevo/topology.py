@@ -21,6 +21,8 @@ outside (`cut_handles`). Only figures that need it pay for the labels and re-mes
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .body import Bodies
@@ -146,6 +148,15 @@ def thin_boxes(bodies: Bodies, i: int, grid: Grid, balls=None) -> list:
     return list(zip(glo.tolist(), ghi.tolist(), strict=True))
 
 
+@lru_cache(maxsize=1)
+def _faces() -> np.ndarray:
+    """Face connectivity of samples (scipy.ndimage.label's default, made once: made on
+    every call it was a fifth of the call)."""
+    from scipy import ndimage
+
+    return ndimage.generate_binary_structure(3, 1)
+
+
 def clear_specks(field: np.ndarray, boxes, level: float) -> int:
     """Set just outside, in place, the specks of ``field``, and return how many samples
     were set. A speck is a piece of face-connected inside samples that lies in one of
@@ -158,7 +169,7 @@ def clear_specks(field: np.ndarray, boxes, level: float) -> int:
     for lo, hi in boxes:
         box = tuple(slice(lo[a], hi[a]) for a in range(3))
         view = field[box]
-        pieces, count = ndimage.label(view > level)
+        pieces, count = ndimage.label(view > level, _faces())
         if count < 2:
             continue
         speck = np.ones(count + 1, bool)
