@@ -205,7 +205,7 @@ def _ball_adder(bodies: Bodies, i: int, grid: Grid, lo: np.ndarray, hi: np.ndarr
     # Batch classes of the balls given, as whole arrays (a Python loop over a figure's
     # couple of hundred balls cost more than the batches' arithmetic at coarse voxels).
     idx = np.asarray(balls, dtype=np.intp)
-    side = size[idx].max(axis=1) if len(idx) else np.zeros(0, np.intp)
+    side = size[idx].max(axis=1)
     small = (side <= _BATCH_SIDES[-1]) & (exps[idx] == 2.0)
     klass = np.searchsorted(_BATCH_SIDES, side)  # the first class whose bound holds it
     strength = bodies.strength

@@ -60,8 +60,10 @@ def test_large_meshes_keep_32_bit_indices_and_bad_input_is_named():
         quantize(np.zeros((3, 3)), [[0, 1, 2]], np.full((3, 3), np.nan))
     with pytest.raises(ValueError, match="faces must index the 3 vertices"):
         quantize(np.zeros((3, 3)), [[0, 1, 3]], np.zeros((3, 3)))
-    with pytest.raises(ValueError, match="faces must hold integer"):
+    with pytest.raises(ValueError, match="faces must hold integer vertex indices, got 1.5"):
         quantize(np.zeros((3, 3)), [[0, 1, 1.5]], np.zeros((3, 3)))
+    with pytest.raises(TypeError, match="level must be an integer, got str 'x'"):
+        quantize(np.zeros((3, 3)), [[0, 1, 2]], np.zeros((3, 3)), level="x")
     with pytest.raises(TypeError, match="faces must be a numeric array"):
         quantize(np.zeros((3, 3)), [["a", "b", "c"]], np.zeros((3, 3)))
     with pytest.raises(ValueError, match="level"):

@@ -115,10 +115,7 @@ def test_random_detailed_figures_are_one_closed_genus_0_piece_in_every_pose():
     model = humevo.load_model("detailed")
     for pose, (seed, n) in HANDLE_CASES.items():
         meshes = humevo.mesh(humevo.random_genomes(n, rng=seed), model=model, pose=pose)
-        for k, m in enumerate(meshes):
-            tm = m.to_trimesh()
-            assert tm.is_watertight, (pose, k)
-            assert (tm.euler_number, len(tm.split(only_watertight=False))) == (2, 1), (pose, k)
+        _assert_one_genus_0_piece(meshes, pose)
 
 
 def test_paper_figures_with_long_shoulders_on_a_narrow_chest_keep_their_arms():
@@ -127,7 +124,12 @@ def test_paper_figures_with_long_shoulders_on_a_narrow_chest_keep_their_arms():
     # 0.13 m from the midline (now 0.08 m), each arm came away from the chest (three
     # pieces) in every pose.
     genomes = humevo.random_genomes(300, rng=0)[[47, 84, 93]]
-    for pose in ("relaxed", "rest"):
-        for k, m in enumerate(humevo.mesh(genomes, prototype="paper", pose=pose)):
-            tm = m.to_trimesh()
-            assert (tm.euler_number, len(tm.split(only_watertight=False))) == (2, 1), (pose, k)
+    for pose in ("relaxed", "rest", "a-pose"):
+        _assert_one_genus_0_piece(humevo.mesh(genomes, prototype="paper", pose=pose), pose)
+
+
+def _assert_one_genus_0_piece(meshes, pose):
+    for k, m in enumerate(meshes):
+        tm = m.to_trimesh()
+        assert tm.is_watertight, (pose, k)
+        assert (tm.euler_number, len(tm.split(only_watertight=False))) == (2, 1), (pose, k)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from humevo.validation import check_array
+from humevo.validation import check_array, check_int
 
 _INT16 = 32767
 #: The shared quantization box (see the module docstring): 2.6 m on a side about the
@@ -98,6 +98,7 @@ def quantize(vertices, faces, normals, *, level: int = 0) -> FigureBuffers:
     FigureBuffers
     """
     # humevo's own checks, so a bad mesh gets the message it gets everywhere else
+    level = check_int(level, "level", lo=0)
     v = check_array(vertices, "vertices", (None, 3), labels={0: "V"})
     if len(v) == 0:
         raise ValueError("vertices must have shape (V, 3) with V >= 1, got shape (0, 3)")
@@ -105,7 +106,8 @@ def quantize(vertices, faces, normals, *, level: int = 0) -> FigureBuffers:
     f = np.asarray(faces)
     corners = check_array(f, "faces", (None, 3), labels={0: "F"})
     if not np.issubdtype(f.dtype, np.integer) and np.any(corners != np.rint(corners)):
-        raise ValueError("faces must hold integer vertex indices, got fractions")
+        bad = corners[corners != np.rint(corners)][0]
+        raise ValueError(f"faces must hold integer vertex indices, got {float(bad)!r}")
     if f.size and (corners.min() < 0 or corners.max() >= len(v)):
         raise ValueError(f"faces must index the {len(v)} vertices (0 to {len(v) - 1}), "
                          f"got indices {int(corners.min())} to {int(corners.max())}")

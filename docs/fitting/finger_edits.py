@@ -108,11 +108,12 @@ def edit(doc: dict, thicker: float = 1.07, splay: float = 0.85, curl: float = 0.
     if curl:
         for finger in FINGERS:
             new.update(curled({**balls, **new}, finger, np.radians(curl)))
-    for part in PHALANGES:
-        ball = dict(new[f"little_{part}"])
-        x, y, z = ball["center"]
-        ball["center"] = [x, y, round(z + little_in / 1000.0, 4)]
-        new[ball["name"]] = ball
+    if little_in:
+        for part in PHALANGES:
+            ball = dict(new[f"little_{part}"])
+            x, y, z = ball["center"]
+            ball["center"] = [x, y, round(z + little_in / 1000.0, 4)]
+            new[ball["name"]] = ball
     doc["metaballs"] = [new.get(m["name"], m) for m in doc["metaballs"]]
     return doc
 

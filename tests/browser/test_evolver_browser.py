@@ -338,6 +338,11 @@ def test_orbit_drag_ending_on_a_figure_does_not_select_it(session):
     # click, before this request, on the same connection, and the kernel handles both
     # in that order, so a pick sent by the drag has been handled by now.
     assert _py(page, "print(evo.selected)") == "[]"
+    # The kernel takes a pick within DRAG_WINDOW_S of the camera's last move as the end of
+    # a drag: wait until the drag is that far behind before the plain click.
+    _until(page, "import time; from humevo.widgets._layout import DRAG_WINDOW_S; "
+           "print(time.monotonic() - evo.view._camera_moved_at > DRAG_WINDOW_S)", "True",
+           "the camera kept moving after the drag")
     page.mouse.click(box["x"] + x, box["y"] + y)  # a plain click after the drag selects
     _until(page, "print(evo.selected)", "[7]", "a click after the drag did not select")
     _py(page, "evo.selected = []; evo.view.reset_camera()")
