@@ -30,6 +30,11 @@ class _EvolverCallbacks:
                 box.children = (panel,)
         return self._panels
 
+    @reported("message")
+    def _on_panels_selected_index_change(self, _change) -> None:
+        # opening either panel makes both (a failure shows in the message box)
+        self._build_panels()
+
     @property
     def settings_panel(self) -> SettingsPanel:
         """The *Settings* panel (GA settings in plain words)."""

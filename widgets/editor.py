@@ -178,16 +178,13 @@ class GeneEditor(W.VBox):
         # humevo.validation's checks: a slider would clamp a value outside [0, 1] silently.
         gene = check_int(gene, "gene", lo=0, hi=N_GENES - 1)
         value = check_float(value, "value", lo=0.0, hi=1.0)
-        slider = self.sliders[gene]
         genome = self.genome.copy()
         genome[gene] = value
         self.genome = _readonly(genome)
-        # the genome takes the exact value; the slider only shows it (see _on_slider_change)
-        self._quiet = True
-        try:
-            slider.value = value
-        finally:
-            self._quiet = False
+        # The genome takes the exact value; the slider only shows it. Its echo (a value
+        # on the slider's step) is within half a step of the gene: _on_slider_change
+        # ignores it.
+        self.sliders[gene].value = value
 
     def revert(self) -> None:
         """Go back to the genes the figure has in the population."""

@@ -121,7 +121,7 @@ class Evolver(_EvolverCallbacks, W.VBox):
         self._panels = None
         self.panels = W.Accordion(children=[W.VBox(), W.VBox()],
                                   titles=("Settings", "Save figures and session"))
-        self.panels.observe(lambda _change: self._build_panels(), names=["selected_index"])
+        self.panels.observe(self._on_panels_selected_index_change, names=["selected_index"])
         super().__init__(children=[
             W.HTML(_CSS), self.history, self.view.renderer,
             W.HBox([self.play, self.frame, self.reset_view_button, self.view.row_picker,
