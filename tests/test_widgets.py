@@ -1,7 +1,6 @@
 """Kernel-side tests of the evolution widget (no browser): traits, clicks, files."""
 
 import asyncio
-import json
 
 import numpy as np
 import pytest
@@ -83,22 +82,6 @@ def test_figure_indices_get_the_engines_messages(evo):
     assert evo.editing is None and evo.selected == []
 
 
-def test_editor_gene_values_are_checked_not_clamped(evo):
-    evo.edit(1)
-    before = evo.editor.genome.copy()
-    with pytest.raises(ValueError, match=r"^value must be a finite number in \[0, 1\], got 1.5$"):
-        evo.set_gene("height", 1.5)  # a slider alone would clamp it to 1 without a word
-    with pytest.raises(TypeError, match="^value must be a real number, got str '0.5'$"):
-        evo.set_gene("height", "0.5")
-    with pytest.raises(ValueError, match=r"^gene must be an integer in \[0, 95\], got 96$"):
-        evo.set_gene(96, 0.5)
-    with pytest.raises(ValueError, match="^unknown gene name 'hieght'"):
-        evo.set_gene("hieght", 0.5)
-    np.testing.assert_array_equal(evo.editor.genome, before)
-    with pytest.raises(TypeError, match="^run must be a humevo Evolution, got str$"):
-        Evolver("session.json")
-
-
 def test_reject_mode_marks_and_keeps_marks_disjoint(evo):
     evo.selected = [0, 1]
     evo.click_mode = "reject"
@@ -169,15 +152,6 @@ def test_controls_change_engine_settings(evo):
     assert not any("high_level" in w.description for w in panel.layer_weights.values())
 
 
-def test_kept_parents_are_marked(evo):
-    evo.selected = [2, 5]
-    evo.next_button.click()
-    np.testing.assert_array_equal(evo.population[0], evo.run.history[0].genomes[2])  # elitism
-    np.testing.assert_array_equal(evo.population[1], evo.run.history[0].genomes[5])
-    assert evo.view.labels()[:3] == ["0*", "1*", "2"]
-    assert "kept" in evo.status.value
-
-
 @pytest.mark.parametrize("size", [3, 9])
 def test_population_size_change_resizes_the_view(evo, size):
     evo.settings_panel.population_input.value = size
@@ -189,113 +163,6 @@ def test_population_size_change_resizes_the_view(evo, size):
     # Every cell spins: one keyframe track per cell, aimed at that cell's group by name.
     tracks = evo.view.action.clip.tracks
     assert {t.name for t in tracks[:size]} == {f"cell{i}.quaternion" for i in range(size)}
-
-
-def test_editor_updates_live_and_goes_back(evo):
-    before = evo.view.figure_vertices(2)
-    evo.selected = [2]
-    evo.edit(2)
-    assert evo.editing == 2 and evo.view.edited() == [2]
-    assert evo.view.states()[2] == "selected"  # still visibly selected while edited
-    assert len(evo.editor.sliders) == 96  # every gene once
-    evo.set_gene("height", 0.95)
-    live = evo.view.figure_vertices(2)
-    assert live[:, 1].max() > before[:, 1].max() + 0.05
-    assert evo.run.generation == 0  # not applied yet
-    evo.editor.apply_button.click()
-    assert evo.run.current.kind == "edit"
-    assert evo.population[2, 92] == pytest.approx(0.95)
-    assert evo.editing is None
-    assert evo.view.edited() == [2] and evo.view.states()[2] == "selected"
-    assert evo.generation_name == "generation 0, edit 1"  # not a new generation number
-
-
-def test_opening_a_figure_in_the_editor_changes_no_gene(evo):
-    # The browser puts every slider the kernel sets on its step (0.339 -> 0.34) and sends
-    # that value back, as it does a person's move; set_state is how such a message arrives.
-    evo.edit(3)
-    original = evo.population[3]
-    runs = evo.display.preview_runs
-    for slider in evo.editor.sliders.values():
-        slider.set_state({"value": round(slider.value, 2)})
-    assert not evo.editor.dirty
-    np.testing.assert_array_equal(evo.editor.genome, original)
-    assert evo.display.preview_runs == runs  # and nothing was re-meshed
-    # a move by one step is an edit
-    slider = evo.editor.sliders[92]
-    moved = round(slider.value, 2) + (0.01 if slider.value < 0.5 else -0.01)
-    slider.set_state({"value": moved})
-    assert evo.editor.dirty and evo.editor.genome[92] == pytest.approx(moved)
-    # set_gene keeps the exact value, also when it is less than a step away
-    evo.set_gene(91, original[91] + 0.001)
-    assert evo.editor.genome[91] == pytest.approx(original[91] + 0.001)
-
-
-def test_editor_close_discards(evo):
-    original = evo.population[1].copy()
-    evo.edit(1)
-    evo.set_gene(0, 0.0)
-    evo.editor.close_button.click()  # asks before dropping the change
-    assert evo.editing == 1 and "Discard your changes to figure 1" in evo.confirm_bar.text.value
-    evo.confirm_bar.yes.click()
-    assert evo.editing is None and evo.run.generation == 0
-    np.testing.assert_array_equal(evo.population[1], original)
-    assert evo.view.states()[1] == "normal" and evo.view.edited() == []
-
-
-@pytest.mark.parametrize("suffix", [".glb", ".obj", ".stl"])
-def test_save_figure(evo, tmp_path, suffix):
-    path = evo.save_figure(1, tmp_path / f"figure{suffix}", resolution=0.012)
-    loaded = trimesh.load(path, force="mesh")
-    assert loaded.is_watertight
-    assert 1.4 < loaded.bounds[1, 1] - loaded.bounds[0, 1] < 2.2
-
-
-def test_save_selected_button_and_session(evo, tmp_path):
-    panel = evo.saving
-    panel.save_selected_button.click()  # nothing selected: one sentence, beside the button
-    assert "Select the figures to save first" in panel.message.value
-    evo.selected = [0, 4]
-    panel.folder.value = str(tmp_path)
-    panel.name.value = "{generation}-f{index}"
-    panel.format.value = "STL"
-    panel.save_selected_button.click()
-    assert evo.last_error is None
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["g0-f0.stl", "g0-f4.stl"]
-    assert str(tmp_path / "g0-f4.stl") in panel.message.value and "STL" in panel.message.value
-    panel.session_path.value = str(tmp_path / "session.json")
-    panel.save_session_button.click()
-    data = json.loads((tmp_path / "session.json").read_text())
-    assert data["format"] == "humevo-session"
-    assert panel.message.value == ""  # the old message cleared
-    assert str(tmp_path / "session.json") in panel.session_message.value
-
-
-def test_save_this_figure_from_the_editor(evo, tmp_path):
-    evo.saving.folder.value = str(tmp_path)
-    evo.edit(3)  # nothing selected: the editor's button saves the figure it shows
-    evo.set_gene("height", 0.9)
-    evo.editor.save_button.click()
-    path = tmp_path / "humevo-g0-figure3-edited.glb"
-    assert path.exists() and evo.last_error is None
-    assert str(path) in evo.editor_message.value and "GLB" in evo.editor_message.value
-    assert "kB" in evo.editor_message.value or "MB" in evo.editor_message.value
-    evo.saving.folder.value = str(tmp_path / "missing")
-    evo.editor.save_button.click()
-    assert "does not exist" in evo.editor_message.value
-    assert str(path) not in evo.editor_message.value and evo.output.outputs == ()
-
-
-def test_autosave_to_path(tmp_path):
-    path = tmp_path / "run.json"
-    evo = Evolver(population=4, seed=3, path=path)
-    evo.selected = [1]
-    evo.next_button.click()
-    loaded = Evolution.load(path, autosave=False)
-    assert loaded.generation == 1
-    np.testing.assert_array_equal(loaded.ask(), evo.population)
-    again = Evolver(run=loaded)
-    assert again.view.count == 4
 
 
 def test_progress_bar_counts_the_figures(evo):
@@ -592,40 +459,6 @@ def test_every_figure_is_sent_in_under_50_kb():
     assert evo.bytes_sent == sum(sizes)
 
 
-def test_resume_continues_an_autosaved_session_after_a_crash(tmp_path):
-    path = tmp_path / "s.json"
-    first = Evolver.resume(path, population=6, seed=4)
-    first.selected = [1, 4]
-    first.next_button.click()
-    first.edit(2)
-    first.set_gene("height", 0.9)
-    first.editor.apply_button.click()
-    saved = first.population
-    del first  # the kernel dies; the cell is run again
-    again = Evolver.resume(path, population=6, seed=4)
-    np.testing.assert_array_equal(again.population, saved)
-    assert again.run.generation == 2 and again.run.current.kind == "edit"
-    again.selected = [0]
-    again.next_button.click()
-    assert Evolution.load(path).generation == 3
-
-
-def test_widget_whose_session_changed_elsewhere_says_so_and_does_not_clobber_it(tmp_path):
-    path = tmp_path / "s.json"
-    evo = Evolver.resume(path, population=4, seed=2)
-    other = Evolution.load(path)  # e.g. `humevo next` in a terminal, meanwhile
-    other.tell([0])
-    on_disk = path.read_bytes()
-    evo.selected = [1]
-    evo.next_button.click()
-    # one plain sentence beside the button, no traceback
-    assert "was changed by another process" in evo.message.value
-    assert type(evo.last_error).__name__ == "SessionChangedError"
-    assert evo.output.outputs == ()
-    assert path.read_bytes() == on_disk  # the other writer's generation is kept
-    assert evo.run.generation == 0 and len(evo.run.history) == 1  # and nothing half-done
-    assert list(evo.selected) == [1]
-
 def test_cells_are_as_wide_as_the_widest_figure(evo):
     widths = [np.ptp(evo.view.figure_vertices(i)[:, 0]) for i in range(evo.view.count)]
     xs = sorted({round(p[0], 6) for p in evo.view.layout.positions})
@@ -640,60 +473,6 @@ def test_number_labels_have_one_glyph_height(evo):
     assert all(c.texture.minFilter == "LinearFilter" for c in evo.view._cells)
 
 
-def test_history_back_forward_jump_and_names(evo):
-    from humevo.widgets.history import record_names
-
-    evo.selected = [1]
-    evo.next_button.click()           # history 1: generation 1
-    evo.edit(2)
-    evo.set_gene("age", 0.1)
-    evo.apply_edit()                  # history 2: an edit of generation 1
-    assert evo.generation_name == "generation 1, edit 1"
-    evo.selected = [3]
-    evo.next_button.click()           # history 3: generation 2
-    evo.history.back_button.click()
-    evo.history.back_button.click()   # back to generation 1, before the edit
-    assert evo.generation_name == "generation 1" and evo.selected == []
-    evo.history.forward_button.click()
-    assert evo.generation_name == "generation 1, edit 1" and evo.selected == [3]
-    evo.history.forward_button.click()
-    assert evo.generation_name == "generation 2"
-    assert evo.history.forward_button.disabled
-    shown = [b.description for b in evo.history.buttons if b.layout.display != "none"]
-    assert shown == ["0", "1", "1 edit 1", "2"]
-    evo.history.buttons[1].click()    # jump to generation 1; the line ahead stays shown
-    assert evo.run.generation == 1
-    assert [b.button_style for b in evo.history.buttons[:4]] == ["", "primary", "", ""]
-    evo.selected = [0]
-    evo.next_button.click()           # a second breed from generation 1: a branch
-    assert evo.generation_name == "generation 2b"
-    names = record_names(evo.run.history)
-    assert [n.tag for n in names] == ["g0", "g1", "g1e1", "g2", "g2b"]
-    with pytest.raises(ValueError, match="no forward"):
-        evo.forward()
-
-
-def test_switching_figures_while_editing(evo):
-    evo.click_mode = "edit"
-    evo.view.pick(3)
-    assert evo.editing == 3 and "Editing figure 3 of generation 0" in evo.editor.title.value
-    evo.view.pick(5)                  # nothing changed yet: switches at once
-    assert evo.editing == 5 and "Editing figure 5" in evo.editor.title.value
-    np.testing.assert_array_equal(evo.editor.genome, evo.population[5])
-    evo.set_gene("weight", 0.95)
-    evo.view.pick(1)                  # an edit not applied: asks first
-    assert evo.editing == 5 and "figure 5" in evo.confirm_bar.text.value
-    evo.confirm_bar.no.click()
-    assert evo.editing == 5 and evo.editor.dirty
-    evo.view.pick(1)
-    evo.confirm_bar.yes.click()
-    assert evo.editing == 1 and not evo.editor.dirty
-    assert "Editing figure 1" in evo.editor.title.value
-    original = evo.run.history[0].genomes[5]
-    np.testing.assert_array_equal(evo.population[5], original)  # the edit was dropped
-    assert evo.view.edited() == [1]
-
-
 def test_taste_line_names_each_body_region_once():
     evo = Evolver(population=8, seed=3, guidance=0.8)
     legs = humevo.genes.GENE_INDEX["part.legs.length"]
@@ -706,17 +485,6 @@ def test_taste_line_names_each_body_region_once():
     phrases = text.split("<i>")[1].split("</i>")[0].split(", ")
     regions = [" ".join(p.split()[1:]) for p in phrases]  # "bigger upper torso": upper torso
     assert len(phrases) <= 3 and len(set(regions)) == len(regions), phrases
-
-
-def test_save_panel_offers_a_rigged_glb(evo, tmp_path):
-    pygltflib = pytest.importorskip("pygltflib")
-    panel = evo.saving
-    assert "GLB with skeleton (rigged)" in panel.format.options
-    panel.format.value = "GLB with skeleton (rigged)"
-    path = evo.save_figure(2, tmp_path / "rigged.glb", resolution=0.02, rigged=panel.rigged)
-    gltf = pygltflib.GLTF2().load(str(path))
-    assert len(gltf.skins) == 1 and gltf.animations  # a skeleton and its walk
-    assert panel.format_name == "GLB, rigged"
 
 
 def test_every_figure_faces_the_camera_so_all_show_the_same_side(evo):

@@ -114,8 +114,11 @@ class HistoryStrip(W.HBox):
         #: each, which the browser makes before it draws the first figures.
         self.buttons: list[W.Button] = []
         self.more = W.HTML("&hellip;", layout=W.Layout(display="none"))
-        super().__init__([W.HTML("<b>History</b>", layout=W.Layout(margin="0 6px 0 0")),
-                          self.back_button, self.forward_button, self.more],
+        #: What stands before the generation buttons: the heading, Back, Forward and the
+        #: ellipsis that says the line goes on further back.
+        self.heading = (W.HTML("<b>History</b>", layout=W.Layout(margin="0 6px 0 0")),
+                        self.back_button, self.forward_button, self.more)
+        super().__init__(list(self.heading),
                          layout=W.Layout(align_items="center", flex_flow="row wrap"))
         self.add_class("humevo-history")
 
@@ -136,7 +139,7 @@ class HistoryStrip(W.HBox):
                                                   padding="0 6px", display="none"))
                 button.on_click(lambda _b, k=k: self._clicked(k))
                 self.buttons.append(button)
-            self.children = (*self.children[:4], *self.buttons)
+            self.children = (*self.heading, *self.buttons)
         self._targets = shown + [None] * (len(self.buttons) - len(shown))
         with self.hold_sync():
             for button, index in zip(self.buttons, self._targets, strict=True):
