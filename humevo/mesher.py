@@ -307,10 +307,9 @@ def mesh_bodies(bodies: Bodies, resolution="preview", model: Model | None = None
         parts: dict = {}
         field = sample(bodies, i, grid, parts)
         m = mesh_figure(bodies, i, grid, field, parts)
-        for spec in details:
-            finer = refined(m, bodies, i, model.joint_names, spec)
-            if finer is not None:
-                m = Mesh(*finer)
+        finer = refined(m, bodies, i, model.joint_names, details) if details else None
+        if finer is not None:
+            m = Mesh(*finer)
         out.append(m)
     return out
 

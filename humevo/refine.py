@@ -10,12 +10,21 @@ two meshes are cut along the plane and joined by a strip of triangles between th
 rims::
 
     "detail": [{"name": "head", "cut": ["vc7", "skullbase", 0.5],
+                "voxel": 0.003, "up_to": 0.006},
+               {"name": "left hand", "cut": ["l_elbow", "l_wrist", 0.85], "radius": 0.06,
                 "voxel": 0.003, "up_to": 0.006}]
 
+An entry with a ``radius`` (metres) cuts only across a disc of that radius round the
+line through the two joints: the region is the part of the body beyond the plane that
+meets the plane inside the disc (a hand, but not the thigh it hangs beside, which the
+plane may cross too); the rest of the body is kept as it is, wherever it lies.
+
 An entry applies to meshes whose voxel is coarser than its own and at most ``up_to``
-(so the 1.8 cm preview is never refined). Where the result would not be one closed
-piece of genus 0 (a rim that is not one loop, a strip that does not close), the body's
-own mesh is kept: refining never costs a figure its topology.
+(so the 1.8 cm preview is never refined). Where a region's result would not be one
+closed piece of genus 0 (a rim that is not one loop, a fine part with a handle or a
+speck), the body's own mesh is kept there: refining never costs a figure its topology.
+All the regions are cut out of the body's mesh and their fine parts put in in one pass,
+so each further region costs its own size, not the body's.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from .field import Grid, sample
-from .topology import pieces
+from .topology import pieces, separated_field
 
 #: Fine samples added round the region's box on every side.
 _PAD = 3
@@ -50,6 +59,10 @@ def detail_specs(prototype_data: dict, voxel: float) -> list[dict]:
         if not ok:
             raise ValueError(f"detail {name!r}: expected voxel and up_to in metres and cut as "
                              f"[joint, joint, fraction], got {spec!r}")
+        radius = spec.get("radius")
+        if radius is not None and not (isinstance(radius, (int, float)) and radius > 0):
+            raise ValueError(f"detail {name!r}: radius must be a positive number of metres, "
+                             f"got {radius!r}")
     return [s for s in specs if float(s["voxel"]) < voxel <= float(s["up_to"])]
 
 
@@ -66,41 +79,186 @@ def cut_plane(bodies, i: int, joint_names, spec: dict) -> tuple[np.ndarray, np.n
     return a + float(at) * (b - a), normal
 
 
-def refined(mesh, bodies, i: int, joint_names, spec: dict):
-    """``mesh`` (figure ``i``) with the region beyond ``spec``'s plane meshed at
-    ``spec["voxel"]``, as ``(vertices, faces, normals)``; ``None`` where the stitched
-    mesh would not be one closed genus-0 piece."""
+def refined(mesh, bodies, i: int, joint_names, specs: list[dict]):
+    """``mesh`` (figure ``i``) with the region of each of ``specs`` (beyond its plane,
+    within its disc where it gives a ``radius``) meshed at the entry's ``voxel`` and
+    stitched in, as ``(vertices, faces, normals)``; ``None`` where no region was. A
+    region whose stitched mesh would not be one closed genus-0 piece keeps the body's
+    own mesh, and so does every region of a mesh that is not such a piece to begin with."""
+    faces = np.asarray(mesh.faces).astype(np.intp)  # bool arrays index fast by intp
+    verts = np.asarray(mesh.vertices, dtype=np.float64)
+    normals = np.asarray(mesh.normals)
+    if not specs or len(verts) - len(faces) // 2 != 2 or len(faces) % 2:
+        return None
+    taken = np.zeros(len(verts), dtype=bool)  # the vertices of the regions found so far
+    parts = []
+    for spec in specs:
+        part = _part(verts, faces, normals, bodies, i, joint_names, spec, taken)
+        if part is not None:
+            parts.append(part)
+            taken |= part[0]
+    return _assemble(verts, faces, normals, parts) if parts else None
+
+
+def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
+    """One region of `refined`, as ``(region, near, ids, low, fine, strip)``: the coarse
+    vertices it replaces, the faces that reach them, those faces' vertices ``ids``, the
+    cut of those faces (`_cut`), the fine mesh beyond the plane (`_cut`) and the strip
+    between the two rims (indices into the low part's vertices, then the fine part's);
+    ``None`` where the region is not a disc stitched to a disc."""
     from .mesher import mesh_field  # the mesher calls this module
 
     point, normal = cut_plane(bodies, i, joint_names, spec)
-    verts = np.asarray(mesh.vertices, dtype=np.float64)
-    beyond = verts[(verts - point) @ normal > -_MARGIN]
-    if len(beyond) == 0:
+    radius = spec.get("radius")
+    d = _height(verts, point, normal)
+    region = _region(verts, faces, d, point, normal, radius)
+    if region is None or (region & taken).any():
         return None
+    near = _corners(region, faces) > 0
+    if (_corners(taken, faces[near]) > 0).any():
+        return None  # a face between two regions
+    box = d > -_MARGIN
+    if radius is not None:
+        below = np.flatnonzero(box & ~region)
+        box[below] = _off_axis(verts[below], point, normal) < radius
     h = float(spec["voxel"])
-    start = np.floor(beyond.min(axis=0) / h) - _PAD
-    stop = np.ceil(beyond.max(axis=0) / h) + _PAD
-    if bodies.symmetric:
-        start[0] = -1.0  # the X >= 0 half, joined to its mirror image
+    start = np.floor(verts[box].min(axis=0) / h) - _PAD
+    stop = np.ceil(verts[box].max(axis=0) / h) + _PAD
+    # a region across X = 0 of a symmetric figure: its X >= 0 half, joined to its mirror
+    mirror = bodies.symmetric and start[0] < 0 < stop[0]
+    if mirror:
+        start[0] = -1.0
     grid = Grid(origin=start * h, voxel=h, shape=tuple(int(n) for n in stop - start + 1))
-    fine = mesh_field(sample(bodies, i, grid), grid, bodies.iso_level,
-                      mirror=bodies.symmetric)
-    low = _cut(verts, np.asarray(mesh.faces), np.asarray(mesh.normals), point, -normal)
-    high = _cut(np.asarray(fine.vertices, np.float64), np.asarray(fine.faces),
-                np.asarray(fine.normals), point, normal)
-    return _stitch(low, high, normal)
+    groups: dict = {}
+    field = sample(bodies, i, grid, groups)
+    high = _fine_part(mesh_field(field, grid, bodies.iso_level, mirror=mirror),
+                      point, normal, radius)
+    if high is None:
+        # fingers that touch between fine samples make a handle: mesh again with the
+        # groups that are not paired kept a sample apart, as the body's own mesher does
+        field = separated_field(bodies, field, groups)
+        high = _fine_part(mesh_field(field, grid, bodies.iso_level, mirror=mirror),
+                          point, normal, radius)
+    if high is None:
+        return None
+    ids = np.unique(faces[near])
+    low = _cut(verts[ids], np.searchsorted(ids, faces[near]), normals[ids], d[ids],
+               ~region[ids])
+    rim0, rim1 = _rim(low[3]), _rim(high[3])
+    if rim0 is None:
+        return None
+    # the upper rim runs the other way: walk it backwards
+    strip = _strip(np.array(rim0), np.array(rim1[::-1]) + len(low[0]),
+                   np.concatenate([low[0], high[0]]), normal)
+    if strip is None:
+        return None
+    # the body's Euler characteristic stays 2: vertices added less faces added over 2
+    added = (low[4] < 0).sum() + len(high[0]) - region.sum()
+    if 2 * added != len(low[1]) + len(high[1]) + len(strip) - near.sum():
+        return None
+    return region, near, ids, low, high, strip
 
 
-def _cut(verts, faces, normals, point, normal):
-    """The part of a mesh on the side of the plane that ``normal`` points to, its
-    triangles that cross the plane split there (new vertices on the plane, normals
-    interpolated), as ``(vertices, faces, normals, rim)``: ``rim`` holds the cut's
-    edges on the plane, each in the direction its face runs along it."""
+def _fine_part(fine, point, normal, radius):
+    """The region of the ``fine`` mesh cut along the plane (`_cut`), or ``None`` unless
+    it is one disc closed but for one rim loop, as the coarse region it replaces is."""
+    verts = np.asarray(fine.vertices, np.float64)
+    faces = np.asarray(fine.faces).astype(np.intp)
+    d = _height(verts, point, normal)
+    region = _region(verts, faces, d, point, normal, radius)
+    if region is None:
+        return None
+    part = _cut(verts, faces, np.asarray(fine.normals), d, region)
+    v, f, _, rim, _ = part
+    edges = (3 * len(f) + len(rim)) // 2
+    if _rim(rim) is None or len(v) - edges + len(f) != 1 or pieces(f, len(v)) != 1 \
+            or not _closed(f, rim):
+        return None
+    return part
+
+
+def _assemble(verts, faces, normals, parts):
+    """The body's mesh with each part of `_part` in place of its region."""
+    kept = ~np.logical_or.reduce([p[0] for p in parts])
+    near = np.logical_or.reduce([p[1] for p in parts])
+    index = np.cumsum(kept) - 1  # old vertex -> its place among the kept ones
+    out_v, out_n = [verts[kept]], [normals[kept]]
+    out_f = [index[faces[~near]]]
+    n = int(kept.sum())
+    for _, _, ids, (v, f, fn, _, source), (v1, f1, n1, _, _), strip in parts:
+        new = source < 0
+        place = np.where(new, n + np.cumsum(new) - 1, index[ids[np.maximum(source, 0)]])
+        n += int(new.sum())
+        glob = np.concatenate([place, n + np.arange(len(v1))])  # low part, then fine part
+        n += len(v1)
+        out_v += [v[new], v1]
+        out_n += [fn[new], n1]
+        out_f += [glob[f], glob[f1 + len(v)], glob[strip]]
+    return (np.concatenate(out_v).astype(np.float32),
+            np.concatenate(out_f).astype(np.uint32),
+            np.concatenate(out_n).astype(np.float32))
+
+
+def _corners(mask, faces):
+    """How many of each face's corners ``mask`` holds."""
+    return (mask[faces[:, 0]].astype(np.int8) + mask[faces[:, 1]] + mask[faces[:, 2]])
+
+
+def _height(verts, point, normal):
+    """Signed distance of ``verts`` above the plane, never exactly 0."""
     d = (verts - point) @ normal
-    d = np.where(np.abs(d) < 1e-9, 1e-9, d)  # no vertex exactly on the plane
-    keep = d > 0
-    k = keep[faces]
-    n_keep = k.sum(axis=1)
+    return np.where(np.abs(d) < 1e-9, 1e-9, d)
+
+
+def _off_axis(verts, point, normal):
+    """Distance of ``verts`` from the line through ``point`` along ``normal``."""
+    rel = verts - point
+    return np.linalg.norm(rel - np.outer(rel @ normal, normal), axis=1)
+
+
+def _region(verts, faces, d, point, normal, radius):
+    """Which vertices the refined region holds: all above the plane without a
+    ``radius``; with one, those above it in the pieces (joined by edges above the plane)
+    that cross the plane within ``radius`` of the axis. ``None`` where that is no vertex,
+    or where such a piece crosses the plane outside the disc too."""
+    above = d > 0
+    if radius is None:
+        return above if above.any() else None
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    faces = faces[_corners(above, faces) > 0]
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    up = above[edges]
+    ids = np.flatnonzero(above)
+    local = np.cumsum(above) - 1  # a vertex above the plane -> its place in ids
+    inner = local[edges[up.all(axis=1)]]
+    graph = coo_matrix((np.ones(len(inner)), (inner[:, 0], inner[:, 1])),
+                       shape=(len(ids), len(ids)))
+    _, label = connected_components(graph, directed=True, connection="weak")
+    cross = edges[up[:, 0] != up[:, 1]]
+    top = np.where(above[cross[:, 0]], cross[:, 0], cross[:, 1])
+    bottom = np.where(above[cross[:, 0]], cross[:, 1], cross[:, 0])
+    t = (d[top] / (d[top] - d[bottom]))[:, None]
+    at = verts[top] + t * (verts[bottom] - verts[top])
+    inside = _off_axis(at, point, normal) < radius
+    crossing = label[local[top]]  # the piece each crossing edge leaves
+    touched = np.unique(crossing[inside])
+    if len(touched) == 0 or np.isin(crossing[~inside], touched).any():
+        return None  # nothing crosses the disc, or the region meets the plane outside it
+    region = np.zeros(len(verts), dtype=bool)
+    region[ids[np.isin(label, touched)]] = True
+    return region
+
+
+def _cut(verts, faces, normals, d, keep):
+    """The ``keep`` vertices of a mesh, its triangles with vertices on both sides split
+    where the plane crosses them (``d``: the vertices' signed distances from it; new
+    vertices on the plane, normals interpolated), as ``(vertices, faces, normals, rim)``:
+    ``rim`` holds the cut's edges on the plane, each in the direction its face runs
+    along it; and ``source``, each vertex's index in ``verts`` (-1 for the new ones).
+    Every edge from a kept vertex to one not kept must cross the plane."""
+    n_keep = _corners(keep, faces)
     whole = faces[n_keep == 3]
     # crossing edges: each gets one new vertex, shared by the two faces on it
     cross = faces[(n_keep == 1) | (n_keep == 2)]
@@ -138,7 +296,8 @@ def _cut(verts, faces, normals, point, normal):
     used[faces.ravel()] = True
     remap = np.cumsum(used) - 1
     rim = remap[np.array(rim, dtype=np.int64).reshape(-1, 2)]
-    return verts[used], remap[faces], normals[used], rim
+    source = np.concatenate([np.arange(n), np.full(len(new_v), -1)])[used]
+    return verts[used], remap[faces], normals[used], rim, source
 
 
 def _rim(edges) -> list[int] | None:
@@ -158,22 +317,13 @@ def _rim(edges) -> list[int] | None:
     return loop if len(loop) == len(edges) else None
 
 
-def _stitch(low, high, normal):
-    """Join the part below the plane and the part above it by a strip between their
-    rims; ``None`` unless the result is one closed piece of genus 0."""
-    (v0, f0, n0, e0), (v1, f1, n1, e1) = low, high
-    rim0, rim1 = _rim(e0), _rim(e1)
-    if rim0 is None or rim1 is None:
-        return None
-    off = len(v0)
-    verts = np.concatenate([v0, v1])
-    normals = np.concatenate([n0, n1])
-    # angles round the rims' centre in the plane
+def _strip(a, b, verts, normal):
+    """Triangles joining the loops ``a`` and ``b`` (indices into ``verts``, both turning
+    the same way round the plane's ``normal``), each step to the next vertex of the
+    loop whose angle comes first; ``None`` where the loops turn opposite ways."""
     u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
     u /= np.linalg.norm(u)
     w = np.cross(normal, u)
-    a = np.array(rim0)
-    b = np.array(rim1[::-1]) + off  # the upper rim runs the other way: walk it backwards
     centre = verts[np.concatenate([a, b])].mean(axis=0)
 
     def angles(loop):
@@ -197,15 +347,7 @@ def _stitch(low, high, normal):
         else:
             strip.append((b[j], b[j + 1], a[i]))
             j += 1
-    faces = np.concatenate([f0, f1 + off, np.array(strip, dtype=np.int64)])
-    # The part below is a closed body cut along one loop: one disc, closed but for its rim.
-    # The fine part must be one disc too (no speck, no opening beyond the rim): then the
-    # strip closes the two into one sphere.
-    if len(verts) - len(faces) // 2 != 2 or len(faces) % 2:
-        return None
-    if pieces(f1, len(v1)) != 1 or not _closed(f1, e1):
-        return None
-    return (verts.astype(np.float32), faces.astype(np.uint32), normals.astype(np.float32))
+    return np.array(strip, dtype=np.intp)
 
 
 def _from_smallest(loop, t):

@@ -66,7 +66,8 @@ def test_a_cut_that_is_not_one_loop_keeps_the_body_as_it_was():
 @pytest.mark.parametrize("pose", ["a-pose", "relaxed"])
 def test_the_detailed_head_is_refined_at_export(pose):
     model = humevo.load_model("detailed")
-    assert [s["name"] for s in detail_specs(model.prototype_data, 0.005)] == ["head"]
+    assert [s["name"] for s in detail_specs(model.prototype_data, 0.005)] == [
+        "head", "left hand", "right hand"]
     m = humevo.mesh(humevo.genome_from_mapping({"age": 1.0}), model=model,
                     resolution="export", pose=pose)
     assert one_sphere(m)
@@ -74,7 +75,52 @@ def test_the_detailed_head_is_refined_at_export(pose):
     assert np.median(edge_lengths(m, top)) < 0.0035
 
 
+def test_a_cut_within_a_disc_refines_one_thigh_and_keeps_the_other():
+    # the plane across the left thigh crosses the right one too, outside the disc
+    thigh = {"name": "thigh", "cut": ["l_hip", "l_knee", 0.5], "radius": 0.1,
+             "voxel": 0.003, "up_to": 0.006}
+    g = humevo.default_genome()
+    plain = humevo.mesh(g, prototype="paper", resolution="export")
+    fine = humevo.mesh(g, model=paper_with(thigh), resolution="export")
+    assert one_sphere(fine)
+    point, normal = cut_plane(humevo.place(g, model=paper_with(thigh)), 0,
+                              humevo.load_model("paper").joint_names, thigh)
+    left = ((fine.vertices - point) @ normal > 0.01) & (fine.vertices[:, 0] > 0)
+    assert np.median(edge_lengths(fine, left)) < 0.0035
+    right = np.asarray(plain.vertices)[plain.vertices[:, 0] < -0.01]
+    np.testing.assert_array_equal(
+        np.sort(right, axis=0),
+        np.sort(np.asarray(fine.vertices)[fine.vertices[:, 0] < -0.01], axis=0))
+
+
+@pytest.mark.parametrize("pose", ["a-pose", "relaxed"])
+def test_the_detailed_hands_are_refined_at_export_and_the_thighs_are_not(pose):
+    # heavy: in relaxed its hands hang nearest the thighs, which the hands' planes cross
+    model = humevo.load_model("detailed")
+    g = humevo.genome_from_mapping({"weight": 1.0})
+    m = humevo.mesh(g, model=model, resolution="export", pose=pose)
+    assert one_sphere(m)
+    bodies = humevo.place(g, model=model, pose=pose)
+    for spec in detail_specs(model.prototype_data, 0.005)[1:]:
+        point, normal = cut_plane(bodies, 0, model.joint_names, spec)
+        wrist = bodies.joints[0, model.joint_names.index(spec["cut"][1])]
+        rel = m.vertices - point
+        along = rel @ normal
+        off = np.linalg.norm(rel - along[:, None] * normal, axis=1)
+        near = (along > 0.01) & (np.linalg.norm(rel, axis=1) < 0.25)
+        hand = near & (off < 0.12)
+        # a hand's skin: about 2700 vertices at 5 mm spacing, 7400 at 3 mm
+        assert hand.sum() > 5000
+        assert np.median(edge_lengths(m, hand)) < 0.0035
+        # nearer the midline than the wrist, beyond the plane: the thigh, left at 5 mm
+        thigh = near & (np.abs(m.vertices[:, 0]) < abs(wrist[0]) - 0.05)
+        if pose == "relaxed":
+            assert thigh.sum() > 1000
+            assert np.median(edge_lengths(m, thigh)) > 0.0045
+
+
 @pytest.mark.parametrize("spec, words", [
+    ({**HEAD, "radius": -0.05}, "radius must be a positive number of metres"),
     ({**HEAD, "cut": ["vc7", "nape", 0.5]}, "cut joint must be one of"),
     ({**HEAD, "voxel": "fine"}, "expected voxel and up_to in metres"),
     ({**HEAD, "cut": ["vc7", 0.5]}, r"cut as \[joint, joint, fraction\]"),
