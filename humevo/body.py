@@ -86,7 +86,8 @@ def _rot_x(angle_rad: np.ndarray) -> np.ndarray:
     return out
 
 
-def _rot_xy(pitch_rad: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
+def _rot_xyz(pitch_rad: np.ndarray, yaw_rad: np.ndarray, roll_rad: np.ndarray) -> np.ndarray:
+    """R_z(roll) R_y(yaw) R_x(pitch), the order of a ball's ``rotation_deg``."""
     cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
     ry = np.zeros(yaw_rad.shape + (3, 3))
     ry[..., 0, 0] = cy
@@ -94,7 +95,14 @@ def _rot_xy(pitch_rad: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
     ry[..., 1, 1] = 1.0
     ry[..., 2, 0] = -sy
     ry[..., 2, 2] = cy
-    return ry @ _rot_x(pitch_rad)
+    cz, sz = np.cos(roll_rad), np.sin(roll_rad)
+    rz = np.zeros(roll_rad.shape + (3, 3))
+    rz[..., 0, 0] = cz
+    rz[..., 0, 1] = -sz
+    rz[..., 1, 0] = sz
+    rz[..., 1, 1] = cz
+    rz[..., 2, 2] = 1.0
+    return rz @ ry @ _rot_x(pitch_rad)
 
 
 def segment_scales(low: np.ndarray, model: Model) -> np.ndarray:
@@ -187,7 +195,9 @@ def _place(genomes: np.ndarray, model: Model, pose: np.ndarray | None = None) ->
     ball_rot = np.broadcast_to(model.ball_rotation, (n,) + model.ball_rotation.shape).copy()
     exponent = np.broadcast_to(model.ball_exponent, (n, model.n_balls)).copy()
 
-    # Chest deformation, eq. (11): attributes of the mirrored chest pair.
+    # Chest deformation, eq. (11): attributes of the mirrored chest pair. Sizes scale the
+    # ball's own axes (width x, depth z); moves and turns are in the segment's frame, and
+    # those across the body (out_m, yaw_deg, roll_deg) mirror for the right ball.
     attrs = deformation_attributes(
         low[:, LAYER_SLICES["deformation"]], model.chest_default, model.chest_weight,
         model.chest_min, model.chest_max,
@@ -196,13 +206,16 @@ def _place(genomes: np.ndarray, model: Model, pose: np.ndarray | None = None) ->
     ones = np.ones(n)
     for side, b in zip((1.0, -1.0), model.chest_balls, strict=True):
         shape[:, b] *= a.get("radius_scale", ones)[:, None]
+        shape[:, b, 0] *= a.get("width_scale", ones)
         shape[:, b, 2] *= a.get("depth_scale", ones)
         zero = np.zeros(n)
-        local = np.stack([zero, -a.get("drop_m", zero), a.get("forward_m", zero)], -1)
+        local = np.stack([side * a.get("out_m", zero), -a.get("drop_m", zero),
+                          a.get("forward_m", zero)], -1)
         centers[:, b] += np.einsum("nij,nj->ni", rot[:, seg[b]], scale[:, seg[b]] * local)
         yaw = np.radians(side * a.get("yaw_deg", zero))
+        roll = np.radians(side * a.get("roll_deg", zero))
         pitch = np.radians(a.get("pitch_deg", zero))
-        ball_rot[:, b] = _rot_xy(pitch, yaw) @ ball_rot[:, b]
+        ball_rot[:, b] = _rot_xyz(pitch, yaw, roll) @ ball_rot[:, b]
         exponent[:, b] = a.get("exponent", 2.0 * ones)
 
     world_from_ball = (

@@ -98,6 +98,33 @@ def test_model_can_be_changed_as_data_and_passed_back():
         Model.from_data(None, designer)
 
 
+def test_chest_pair_widens_moves_out_and_rolls_as_mirror_images():
+    designer = load_designer_data()
+    chest = designer["chest"]
+    chest["attributes"] += ["width_scale", "out_m", "roll_deg"]
+    chest["default"] += [1.0, 0.0, 0.0]
+    chest["size"] = {"width_scale": [1.0, 1.0, 2.0], "out_m": [1.0, 0.0, 0.02],
+                     "roll_deg": [1.0, 0.0, 30.0]}
+    model = Model.from_data(None, designer)
+    bodies = humevo.place(np.stack([genome(), genome(chest__size=1.0)]), model=model)
+    left, right = BALL["l_chest"], BALL["r_chest"]
+    world_from_ball = np.linalg.inv(bodies.local_from_world)
+    # out_m moves each ball away from the midline
+    np.testing.assert_allclose(bodies.centers[1, left] - bodies.centers[0, left],
+                               [0.02, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(bodies.centers[1, right] - bodies.centers[0, right],
+                               [-0.02, 0.0, 0.0], atol=1e-12)
+    # width_scale doubles the ball's own x axis; roll_deg turns it 30 degrees about Z,
+    # its outer end up on both sides
+    axis0, axis1 = world_from_ball[0, left, :, 0], world_from_ball[1, left, :, 0]
+    assert np.linalg.norm(axis1) == pytest.approx(2.0 * np.linalg.norm(axis0))
+    turn = np.degrees(np.arctan2(axis1[1], axis1[0]) - np.arctan2(axis0[1], axis0[0]))
+    assert turn == pytest.approx(30.0)
+    mirror = np.diag([-1.0, 1.0, 1.0])
+    np.testing.assert_allclose(world_from_ball[1, right],
+                               mirror @ world_from_ball[1, left] @ mirror, atol=1e-12)
+
+
 def _visible(bodies, ball, axis):
     return bodies.half_extent[:, ball, axis] / MODEL.support_factor[ball]
 
