@@ -342,6 +342,28 @@ def test_a_figure_update_is_new_geometry_and_the_old_one_is_closed():
     np.testing.assert_array_equal(cell.geometry.attributes["position"].array, arrays.position)
 
 
+def test_ten_generations_make_no_new_widgets():
+    import warnings
+
+    import ipywidgets
+
+    def count():  # the history line's buttons (three models each) grow up to its STRIP
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # Widget.widgets
+            return len(ipywidgets.Widget.widgets) - 3 * len(evo.history.buttons)
+
+    evo = Evolver(population=6, seed=2)
+    evo.selected = [1]
+    evo.next_button.click()  # the first generation may make what the start did not
+    before = count()
+    for k in range(10):
+        evo.selected = [k % 6, (k + 3) % 6]
+        evo.next_button.click()
+        assert evo.bytes_sent > 0  # every generation sent new figures
+        # each re-meshed figure's new models, and the old ones closed (see _Cell)
+        assert count() <= before
+
+
 def test_small_figures_spin_with_a_lighter_index_over_their_own_vertices():
     from dataclasses import replace
 
