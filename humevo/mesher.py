@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from skimage.measure import marching_cubes
@@ -306,22 +307,40 @@ def mesh_bodies(bodies: Bodies, resolution="preview", model: Model | None = None
     for i, grid in enumerate(grids):
         parts: dict = {}
         field = sample(bodies, i, grid, parts)
-        m = mesh_figure(bodies, i, grid, field, parts)
-        finer = refined(m, bodies, i, model.joint_names, details) if details else None
-        if finer is not None:
-            m = Mesh(*finer)
+        done: list = []
+        first = None if not details else partial(
+            _refine_first, bodies=bodies, i=i, model=model, details=details, done=done)
+        m = mesh_figure(bodies, i, grid, field, parts, first=first)
+        if details and not done:
+            finer = refined(m, bodies, i, model.joint_names, details)
+            if finer is not None:
+                m = Mesh(*finer)
         out.append(m)
     return out
 
 
-def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: dict) -> Mesh:
+def _refine_first(m, *, bodies, i, model, details, done):
+    """`refined` on a first mesh that is not one sphere: the regions meshed finer may
+    hold all of its handles (fingers that touch between samples). ``done`` gets an
+    entry where it worked."""
+    finer = refined(m, bodies, i, model.joint_names, details, sphere=False)
+    if finer is None:
+        return None
+    done.append(True)
+    return Mesh(*finer)
+
+
+def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: dict,
+                first=None) -> Mesh:
     """Mesh figure ``i``'s sampled ``field`` as one closed body (see :mod:`humevo.topology`).
 
     Specks around its thin metaballs are set outside ``field`` (in place) before meshing;
     a mesh that is still not one sphere-like piece is meshed again with the groups that
     are not paired kept a sample apart (``parts``: the carved group fields that
     `humevo.field.sample` gives), and its specks dropped; handles left then (a thumb
-    that touches the palm between samples) are cut where the thin metaballs are.
+    that touches the palm between samples) are cut where the thin metaballs are. A
+    first mesh that is not one sphere is given to ``first`` (a function of a `Mesh`)
+    before that: what it returns, unless None, is the result.
     """
     thin = thin_boxes(bodies, i, grid)
     # a piece that reaches none of the faces of the merged boxes (a hand's, not only a
@@ -330,6 +349,10 @@ def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: di
     v, f, n = _march(field, grid, bodies.iso_level, bodies.symmetric)
     if _one_sphere(v, f, bodies.symmetric):
         return Mesh(*(_join_mirror(v, f, n) if bodies.symmetric else (v, f, n)))
+    if first is not None:
+        m = first(Mesh(*(_join_mirror(v, f, n) if bodies.symmetric else (v, f, n))))
+        if m is not None:
+            return m
     mended = separated_field(bodies, field, parts)
     m = mesh_field(mended, grid, bodies.iso_level, mirror=bodies.symmetric)
     v, f, n = drop_specks(m.vertices, m.faces, m.normals)

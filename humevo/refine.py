@@ -79,16 +79,21 @@ def cut_plane(bodies, i: int, joint_names, spec: dict) -> tuple[np.ndarray, np.n
     return a + float(at) * (b - a), normal
 
 
-def refined(mesh, bodies, i: int, joint_names, specs: list[dict]):
+def refined(mesh, bodies, i: int, joint_names, specs: list[dict], *, sphere: bool = True):
     """``mesh`` (figure ``i``) with the region of each of ``specs`` (beyond its plane,
     within its disc where it gives a ``radius``) meshed at the entry's ``voxel`` and
-    stitched in, as ``(vertices, faces, normals)``; ``None`` where no region was. A
-    region whose stitched mesh would not be one closed genus-0 piece keeps the body's
-    own mesh, and so does every region of a mesh that is not such a piece to begin with."""
+    stitched in, as ``(vertices, faces, normals)``; ``None`` where no region was.
+
+    ``mesh`` is one closed piece of genus 0 (``sphere``), and a region whose stitched
+    mesh would not be keeps the body's own mesh. Without ``sphere``, ``mesh`` is any
+    closed mesh, and the result is returned only where it is such a piece: the regions
+    may hold all of the mesh's handles (fingers that touch between its samples).
+    """
     faces = np.asarray(mesh.faces).astype(np.intp)  # bool arrays index fast by intp
     verts = np.asarray(mesh.vertices, dtype=np.float64)
     normals = np.asarray(mesh.normals)
-    if not specs or len(verts) - len(faces) // 2 != 2 or len(faces) % 2:
+    euler = len(verts) - len(faces) // 2
+    if not specs or len(faces) % 2 or (sphere and euler != 2):
         return None
     taken = np.zeros(len(verts), dtype=bool)  # the vertices of the regions found so far
     parts = []
@@ -97,15 +102,22 @@ def refined(mesh, bodies, i: int, joint_names, specs: list[dict]):
         if part is not None:
             parts.append(part)
             taken |= part[0]
-    return _assemble(verts, faces, normals, parts) if parts else None
+            euler += part[-1]
+    if not parts or euler != 2:
+        return None
+    out = _assemble(verts, faces, normals, parts)
+    if not sphere and pieces(out[1], len(out[0])) != 1:
+        return None
+    return out
 
 
 def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
-    """One region of `refined`, as ``(region, near, ids, low, fine, strip)``: the coarse
-    vertices it replaces, the faces that reach them, those faces' vertices ``ids``, the
-    cut of those faces (`_cut`), the fine mesh beyond the plane (`_cut`) and the strip
-    between the two rims (indices into the low part's vertices, then the fine part's);
-    ``None`` where the region is not a disc stitched to a disc."""
+    """One region of `refined`, as ``(region, near, ids, low, fine, strip, euler)``: the
+    coarse vertices it replaces, the faces that reach them, those faces' vertices ``ids``,
+    the cut of those faces (`_cut`), the fine mesh beyond the plane (`_cut`), the strip
+    between the two rims (indices into the low part's vertices, then the fine part's)
+    and what it adds to the mesh's Euler characteristic; ``None`` where the fine part is
+    not a disc stitched to the body along one rim."""
     from .mesher import mesh_field  # the mesher calls this module
 
     point, normal = cut_plane(bodies, i, joint_names, spec)
@@ -152,11 +164,13 @@ def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
                    np.concatenate([low[0], high[0]]), normal)
     if strip is None:
         return None
-    # the body's Euler characteristic stays 2: vertices added less faces added over 2
-    added = (low[4] < 0).sum() + len(high[0]) - region.sum()
-    if 2 * added != len(low[1]) + len(high[1]) + len(strip) - near.sum():
+    # what the region adds to the Euler characteristic (vertices less faces over 2): 0
+    # for a disc put in for a disc, 2 for each handle of the body's mesh it takes away
+    gain = 2 * ((low[4] < 0).sum() + len(high[0]) - region.sum()) \
+        - (len(low[1]) + len(high[1]) + len(strip) - near.sum())
+    if gain < 0 or gain % 4:
         return None
-    return region, near, ids, low, high, strip
+    return region, near, ids, low, high, strip, int(gain) // 2
 
 
 def _fine_part(fine, point, normal, radius):
@@ -185,7 +199,7 @@ def _assemble(verts, faces, normals, parts):
     out_v, out_n = [verts[kept]], [normals[kept]]
     out_f = [index[faces[~near]]]
     n = int(kept.sum())
-    for _, _, ids, (v, f, fn, _, source), (v1, f1, n1, _, _), strip in parts:
+    for _, _, ids, (v, f, fn, _, source), (v1, f1, n1, _, _), strip, _ in parts:
         new = source < 0
         place = np.where(new, n + np.cumsum(new) - 1, index[ids[np.maximum(source, 0)]])
         n += int(new.sum())

@@ -128,3 +128,27 @@ def test_the_detailed_hands_are_refined_at_export_and_the_thighs_are_not(pose):
 def test_a_bad_detail_entry_names_what_is_wrong(spec, words):
     with pytest.raises(ValueError, match=words):
         humevo.mesh(humevo.default_genome(), model=paper_with(spec), resolution="export")
+
+
+def test_a_first_mesh_whose_handles_are_all_in_the_hands_is_refined_into_one_body():
+    # the default's fingers touch between 5 mm samples: the first mesh has handles there,
+    # and meshing the hands at 3 mm takes them away without the mesher's second pass
+    from humevo.field import grid_for, sample
+    from humevo.mesher import Mesh, _join_mirror, _march
+    from humevo.refine import refined
+
+    model = humevo.load_model("detailed")
+    bodies = humevo.place(humevo.default_genome(), model=model)
+    grid = grid_for(bodies, 0, 0.005, half=True)
+    first = Mesh(*_join_mirror(*_march(sample(bodies, 0, grid), grid, bodies.iso_level, True)))
+    assert len(first.vertices) - len(first.faces) // 2 < 2
+    specs = detail_specs(model.prototype_data, 0.005)
+    assert refined(first, bodies, 0, model.joint_names, specs) is None  # not a sphere to begin with
+    m = Mesh(*refined(first, bodies, 0, model.joint_names, specs, sphere=False))
+    assert one_sphere(m)
+    # what the head's and hands' regions leave is the first mesh, vertex for vertex
+    kept = np.asarray(first.vertices)
+    kept = kept[(kept[:, 1] < 1.3) & (np.abs(kept[:, 0]) < 0.3)]
+    mine = np.asarray(m.vertices)
+    mine = mine[(mine[:, 1] < 1.3) & (np.abs(mine[:, 0]) < 0.3)]
+    np.testing.assert_array_equal(np.sort(kept, axis=0), np.sort(mine, axis=0))
