@@ -86,8 +86,26 @@ def main():
         ax.set_xlim(-0.75, 0.75)
         ax.set_ylim(-0.05, 2.05)
     out = Path(__file__).with_name("bodies.png")
-    fig.savefig(out, dpi=80)
+    save_supersampled(fig, out, dpi=80)
     print(out)
+
+
+def save_supersampled(fig, path, *, dpi, factor=3):
+    """Save ``fig`` drawn at ``factor`` times ``dpi`` and reduced (Lanczos) to ``dpi``.
+
+    draw_mesh fills triangles without antialiasing; at the picture's scale the 3 mm head's
+    triangles are about a pixel, and unsmoothed fills of them leave unpainted specks.
+    """
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi * factor, format="png")
+    buf.seek(0)
+    big = Image.open(buf).convert("RGB")
+    size = (round(big.width / factor), round(big.height / factor))
+    big.resize(size, Image.LANCZOS).save(path)
 
 
 if __name__ == "__main__":
