@@ -3,7 +3,7 @@
 Run::
 
     python docs/fitting/finger_edits.py IN.json OUT.json [--thicker 1.07] [--splay 0.85] \
-        [--curl 0] [--little-in 0]
+        [--curl 0] [--little-in 0] [--toward INDEX,RING,LITTLE]
 
 The base mesh's fingers, seen at export resolution beside the mesh itself, read thin and
 splayed (the blind judge: "thin splayed spidery hands"), partly because a surface of 5 mm
@@ -14,8 +14,10 @@ of the angle between them; the middle finger stays. ``--curl`` (degrees) bends e
 the four fingers towards the palm at its middle joint by that angle and at its last joint
 by half of it, as a relaxed hand is. ``--little-in`` (mm) moves the little finger's
 three balls that far across the palm towards the ring finger (+Z on the left hand, whose
-little finger lies at -Z), for a hand whose fingers lie together. Writes the shipped
-layout (one metaball a line). Run it once: it edits again each time.
+little finger lies at -Z), for a hand whose fingers lie together; ``--toward`` (mm, three
+numbers) moves the index, ring and little fingers' balls that far across the palm towards
+the middle finger. Writes the shipped layout (one metaball a line). Run it once: it edits
+again each time.
 """
 
 from __future__ import annotations
@@ -90,7 +92,7 @@ def turned(ball: dict, pivot: np.ndarray, angle: float) -> dict:
 
 
 def edit(doc: dict, thicker: float = 1.07, splay: float = 0.85, curl: float = 0.0,
-         little_in: float = 0.0) -> dict:
+         little_in: float = 0.0, toward: tuple = (0.0, 0.0, 0.0)) -> dict:
     balls = {m["name"]: m for m in doc["metaballs"]}
     heading = {f: direction(balls, f) for f in FINGERS}
     new = {}
@@ -114,6 +116,14 @@ def edit(doc: dict, thicker: float = 1.07, splay: float = 0.85, curl: float = 0.
             x, y, z = ball["center"]
             ball["center"] = [x, y, round(z + little_in / 1000.0, 4)]
             new[ball["name"]] = ball
+    # the index finger lies at +Z of the middle one on the left hand, ring and little at -Z
+    for finger, mm, side in zip(("index", "ring", "little"), toward, (-1.0, 1.0, 1.0),
+                                strict=True):
+        for part in PHALANGES if mm else ():
+            ball = dict(new[f"{finger}_{part}"])
+            x, y, z = ball["center"]
+            ball["center"] = [x, y, round(z + side * mm / 1000.0, 4)]
+            new[ball["name"]] = ball
     doc["metaballs"] = [new.get(m["name"], m) for m in doc["metaballs"]]
     return doc
 
@@ -127,9 +137,14 @@ def main(argv=None):
     ap.add_argument("--curl", type=float, default=0.0, help="degrees at the middle joint")
     ap.add_argument("--little-in", type=float, default=0.0,
                     help="mm the little finger moves towards the ring finger")
+    ap.add_argument("--toward", default="0,0,0",
+                    help="mm the index, ring and little fingers move towards the middle one")
     args = ap.parse_args(argv)
+    toward = tuple(float(t) for t in args.toward.split(","))
+    if len(toward) != 3:
+        ap.error(f"--toward takes three numbers (index,ring,little mm), got {args.toward!r}")
     with open(args.source, encoding="utf-8") as f:
-        doc = edit(json.load(f), args.thicker, args.splay, args.curl, args.little_in)
+        doc = edit(json.load(f), args.thicker, args.splay, args.curl, args.little_in, toward)
     with open(args.out, "w", encoding="utf-8") as f:
         f.write(layout(doc))
     return 0
