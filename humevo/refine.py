@@ -38,6 +38,8 @@ from .topology import pieces, separated_field
 _PAD = 3
 #: The coarse mesh's vertices this far (metres) below the cut plane still size the box.
 _MARGIN = 0.02
+#: Outside sample planes round a fine field that `humevo.topology.separated_field` needs.
+_EDGE = 2
 
 
 def detail_specs(prototype_data: dict, voxel: float) -> list[dict]:
@@ -148,7 +150,7 @@ def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
     if high is None:
         # fingers that touch between fine samples make a handle: mesh again with the
         # groups that are not paired kept a sample apart, as the body's own mesher does
-        field = separated_field(bodies, field, groups)
+        field = _separated(bodies, field, groups)
         high = _fine_part(mesh_field(field, grid, bodies.iso_level, mirror=mirror),
                           point, normal, radius)
     if high is None:
@@ -171,6 +173,18 @@ def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
     if gain < 0 or gain % 4:
         return None
     return region, near, ids, low, high, strip, int(gain) // 2
+
+
+def _separated(bodies, field, groups):
+    """`humevo.topology.separated_field` of a region's fine ``field``, whose box may end
+    inside the body (the arm goes on past a hand's box): the field is padded with
+    :data:`_EDGE` planes of outside samples on every face for it, and cropped back."""
+    level = np.float32(bodies.iso_level)
+    padded = np.pad(field, _EDGE, constant_values=min(0.0, float(level) - 1.0))
+    shifted = {g: ([a + _EDGE for a in lo], [a + _EDGE for a in hi], part)
+               for g, (lo, hi, part) in groups.items()}
+    inner = (slice(_EDGE, -_EDGE),) * 3
+    return separated_field(bodies, padded, shifted)[inner]
 
 
 def _fine_part(fine, point, normal, radius):

@@ -152,3 +152,18 @@ def test_a_first_mesh_whose_handles_are_all_in_the_hands_is_refined_into_one_bod
     mine = np.asarray(m.vertices)
     mine = mine[(mine[:, 1] < 1.3) & (np.abs(mine[:, 0]) < 0.3)]
     np.testing.assert_array_equal(np.sort(kept, axis=0), np.sort(mine, axis=0))
+
+
+def test_a_fine_part_meshed_again_with_its_fingers_apart_is_stitched_in():
+    # this figure's 3 mm hand has a handle (fingers touching between fine samples) and is
+    # meshed again with the unpaired groups a sample apart, the arm running on past its box
+    model = humevo.load_model("detailed")
+    g = humevo.random_genomes(12, rng=7)[9]
+    m = humevo.mesh(g, model=model, resolution="export", pose="relaxed")
+    assert one_sphere(m)
+    bodies = humevo.place(g, model=model, pose="relaxed")
+    for spec in detail_specs(model.prototype_data, 0.005)[1:]:
+        point, normal = cut_plane(bodies, 0, model.joint_names, spec)
+        rel = m.vertices - point
+        hand = (rel @ normal > 0.01) & (np.linalg.norm(rel, axis=1) < 0.2)
+        assert np.median(edge_lengths(m, hand)) < 0.0035
