@@ -1,4 +1,4 @@
-"""The eyes and the lower lip reshaped by hand for the judge's scale, after face_edits.py.
+"""The eyes, the lips and the nose reshaped by hand for the judge's scale, after face_edits.py.
 
 Run::
 
@@ -21,6 +21,9 @@ turns in 3 mm between lower lip and chin: the lip then reads as a lit roll over 
 The line between the lips is carved a little deeper (strength -0.22 -> -0.3, 0.5 mm taller and 1 mm
 deeper): the dark teeth it broke into were unpainted pixels between sub-pixel triangles, gone once
 the judge's renderer supersamples, and the shallower carve then read as a faint line.
+The nose's bridge and tip 2 mm further forward (the tip 2 mm higher, 0.5 mm fuller), as a fit of
+the face's front and side depth maps to the base mesh's put them: the mid-sagittal profile of the
+nose then lies within about 1 mm of the base mesh's instead of 2-3 mm behind it.
 Running it twice changes nothing more.
 """
 
@@ -36,6 +39,8 @@ UPDATES = {
                     "rotation_deg": [25.0, 0.0, 0.0], "strength": -0.6},
     "lower_lip": {"center": [0.0, 1.5435, 0.147], "radii": [0.019, 0.0075, 0.0105]},
     "mouth_line": {"radii": [0.025, 0.0065, 0.009], "strength": -0.3},
+    "nose_bridge": {"center": [0.0, 1.6018, 0.148]},
+    "nose_tip": {"center": [0.0, 1.588, 0.1543], "radii": [0.010, 0.0107, 0.0178]},
 }
 ADDED = (
     ({"name": "eye_socket", "segment": "head", "mirror": True, "center": [0.028, 1.632, 0.158],
