@@ -198,7 +198,6 @@ class _Cell:
         self.outline = _Mesh(
             geometry=self._no_geometry,
             material=outlines["selected"],
-            frustumCulled=False,
             visible=False,
             name=f"outline{index}",
         )
@@ -216,7 +215,6 @@ class _Cell:
         self.mesh = _Mesh(
             geometry=self._no_geometry,
             material=materials["normal"],
-            frustumCulled=False,
             name=f"figure{index}",
             visible=False,
             children=[self.outline],
@@ -333,7 +331,7 @@ class _Cell:
         geometry = self.geometry if self.spin_geometry is None else self.spin_geometry
         if self.spin is None:
             self.spin = _Mesh(geometry=geometry, material=self._spin_materials[self.state],
-                              frustumCulled=False, name=f"spin{self.index}")
+                              name=f"spin{self.index}")
             self._registry[self.spin.model_id] = self.index
             self.mesh.children = (*self.mesh.children, self.spin)
         elif self.spin.geometry is not geometry:
