@@ -129,15 +129,17 @@ def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
     if region is None or (region & taken).any():
         return None
     near = _corners(region, faces) > 0
-    if (_corners(taken, faces[near]) > 0).any():
+    near_faces = np.compress(near, faces, axis=0)  # several times faster than faces[near]
+    if (_corners(taken, near_faces) > 0).any():
         return None  # a face between two regions
     box = d > -_MARGIN
     if radius is not None:
         below = np.flatnonzero(box & ~region)
         box[below] = _off_axis(verts[below], point, normal) < radius
     h = float(spec["voxel"])
-    start = np.floor(verts[box].min(axis=0) / h) - _PAD
-    stop = np.ceil(verts[box].max(axis=0) / h) + _PAD
+    inbox = np.compress(box, verts, axis=0)
+    start = np.floor(inbox.min(axis=0) / h) - _PAD
+    stop = np.ceil(inbox.max(axis=0) / h) + _PAD
     # a region across X = 0 of a symmetric figure: its X >= 0 half, joined to its mirror
     mirror = bodies.symmetric and start[0] < 0 < stop[0]
     if mirror:
@@ -155,8 +157,8 @@ def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
                           point, normal, radius)
     if high is None:
         return None
-    ids = np.unique(faces[near])
-    low = _cut(verts[ids], np.searchsorted(ids, faces[near]), normals[ids], d[ids],
+    ids = np.unique(near_faces)
+    low = _cut(verts[ids], np.searchsorted(ids, near_faces), normals[ids], d[ids],
                ~region[ids])
     rim0, rim1 = _rim(low[3]), _rim(high[3])
     if rim0 is None:
@@ -210,8 +212,8 @@ def _assemble(verts, faces, normals, parts):
     kept = ~np.logical_or.reduce([p[0] for p in parts])
     near = np.logical_or.reduce([p[1] for p in parts])
     index = np.cumsum(kept) - 1  # old vertex -> its place among the kept ones
-    out_v, out_n = [verts[kept]], [normals[kept]]
-    out_f = [index[faces[~near]]]
+    out_v, out_n = [np.compress(kept, verts, axis=0)], [np.compress(kept, normals, axis=0)]
+    out_f = [index[np.compress(~near, faces, axis=0)]]
     n = int(kept.sum())
     for _, _, ids, (v, f, fn, _, source), (v1, f1, n1, _, _), strip, _ in parts:
         new = source < 0
@@ -222,14 +224,16 @@ def _assemble(verts, faces, normals, parts):
         out_v += [v[new], v1]
         out_n += [fn[new], n1]
         out_f += [glob[f], glob[f1 + len(v)], glob[strip]]
-    return (np.concatenate(out_v).astype(np.float32),
-            np.concatenate(out_f).astype(np.uint32),
-            np.concatenate(out_n).astype(np.float32))
+    # cast while joining (as astype would, without the float64 copy of the whole mesh)
+    return (np.concatenate(out_v, dtype=np.float32),
+            np.concatenate(out_f, dtype=np.uint32, casting="unsafe"),
+            np.concatenate(out_n, dtype=np.float32))
 
 
 def _corners(mask, faces):
     """How many of each face's corners ``mask`` holds."""
-    return (mask[faces[:, 0]].astype(np.int8) + mask[faces[:, 1]] + mask[faces[:, 2]])
+    m = mask.view(np.uint8)  # bytes add without a cast
+    return m[faces[:, 0]] + m[faces[:, 1]] + m[faces[:, 2]]
 
 
 def _height(verts, point, normal):
@@ -252,18 +256,27 @@ def _region(verts, faces, d, point, normal, radius):
     above = d > 0
     if radius is None:
         return above if above.any() else None
-    from scipy.sparse import coo_matrix
+    from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
-    faces = faces[_corners(above, faces) > 0]
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    up = above[edges]
+    faces = np.compress(_corners(above, faces) > 0, faces, axis=0)
     ids = np.flatnonzero(above)
     local = np.cumsum(above) - 1  # a vertex above the plane -> its place in ids
-    inner = local[edges[up.all(axis=1)]]
-    graph = coo_matrix((np.ones(len(inner)), (inner[:, 0], inner[:, 1])),
-                       shape=(len(ids), len(ids)))
-    _, label = connected_components(graph, directed=True, connection="weak")
+    # The pieces, on a graph of these faces and the vertices above: each face joined to
+    # its corners above (its two or three corners above are joined, as its edges join
+    # them). Its rows come as they are, with no sort: a third of the time of a graph of
+    # the edges (an arm's plane in a-pose has the legs above it).
+    corner = above[faces]
+    m, n = len(faces), len(ids)
+    count = corner.view(np.uint8)
+    indptr = np.full(m + n + 1, 0, np.int32)
+    np.cumsum(count[:, 0] + count[:, 1] + count[:, 2], out=indptr[1:m + 1])
+    indptr[m + 1:] = indptr[m]
+    indices = (local[faces[corner]] + m).astype(np.int32)
+    graph = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(m + n, m + n))
+    label = connected_components(graph, directed=True, connection="weak")[1][m:]
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    up = above[edges]
     cross = edges[up[:, 0] != up[:, 1]]
     top = np.where(above[cross[:, 0]], cross[:, 0], cross[:, 1])
     bottom = np.where(above[cross[:, 0]], cross[:, 1], cross[:, 0])
@@ -287,9 +300,9 @@ def _cut(verts, faces, normals, d, keep):
     along it; and ``source``, each vertex's index in ``verts`` (-1 for the new ones).
     Every edge from a kept vertex to one not kept must cross the plane."""
     n_keep = _corners(keep, faces)
-    whole = faces[n_keep == 3]
+    whole = np.compress(n_keep == 3, faces, axis=0)
     # crossing edges: each gets one new vertex, shared by the two faces on it
-    cross = faces[(n_keep == 1) | (n_keep == 2)]
+    cross = np.compress((n_keep == 1) | (n_keep == 2), faces, axis=0)
     edges = np.concatenate([cross[:, [0, 1]], cross[:, [1, 2]], cross[:, [2, 0]]])
     edges = edges[keep[edges[:, 0]] != keep[edges[:, 1]]]
     edges = np.unique(np.sort(edges, axis=1), axis=0)
@@ -317,15 +330,15 @@ def _cut(verts, faces, normals, d, keep):
             tris += [(pq, q, r), (pq, r, pr)]
             rim.append((pr, pq))
     faces = np.concatenate([whole, np.array(tris, dtype=whole.dtype).reshape(-1, 3)])
-    verts = np.concatenate([verts, new_v])
-    normals = np.concatenate([normals, new_n])
-    # drop the vertices no face uses
-    used = np.zeros(len(verts), dtype=bool)
+    # drop the vertices no face uses (the old ones first, then the new ones on the plane)
+    used = np.zeros(n + len(new_v), dtype=bool)
     used[faces.ravel()] = True
     remap = np.cumsum(used) - 1
     rim = remap[np.array(rim, dtype=np.int64).reshape(-1, 2)]
-    source = np.concatenate([np.arange(n), np.full(len(new_v), -1)])[used]
-    return verts[used], remap[faces], normals[used], rim, source
+    old, new = used[:n], used[n:]
+    source = np.concatenate([np.flatnonzero(old), np.full(int(new.sum()), -1)])
+    return (np.concatenate([np.compress(old, verts, axis=0), new_v[new]]), remap[faces],
+            np.concatenate([np.compress(old, normals, axis=0), new_n[new]]), rim, source)
 
 
 def _rim(edges) -> list[int] | None:
@@ -366,10 +379,27 @@ def _strip(a, b, verts, normal):
     b, tb = _from_smallest(b, sign * tb)
     ta, tb = np.append(ta, 2 * np.pi + ta[0]), np.append(tb, 2 * np.pi + tb[0])
     a, b = np.append(a, a[0]), np.append(b, b[0])
+    return _walk(a, ta, b, tb)
+
+
+def _walk(a, ta, b, tb) -> np.ndarray:
+    """The strip between two closed loops of vertices ``a`` and ``b`` (each with its
+    first vertex again at the end) at growing angles ``ta``, ``tb``: walking both loops
+    at once, each step advances the one whose next vertex comes first (``a`` on a tie)."""
+    na, nb = len(a) - 1, len(b) - 1
+    if np.all(np.diff(ta) >= 0) and np.all(np.diff(tb) >= 0):
+        # the walk is a merge of the two sorted sequences: vertex a[i + 1] is reached
+        # after the b vertices before it, b[j + 1] after the a vertices up to it
+        j = np.searchsorted(tb[1:], ta[1:], side="left")
+        i = np.searchsorted(ta[1:], tb[1:], side="right")
+        strip = np.empty((na + nb, 3), np.intp)
+        strip[np.arange(na) + j] = np.stack([a[1:], a[:-1], b[j]], axis=1)
+        strip[np.arange(nb) + i] = np.stack([b[:-1], b[1:], a[i]], axis=1)
+        return strip
     strip = []
     i = j = 0
-    while i < len(a) - 1 or j < len(b) - 1:
-        if j == len(b) - 1 or (i < len(a) - 1 and ta[i + 1] <= tb[j + 1]):
+    while i < na or j < nb:
+        if j == nb or (i < na and ta[i + 1] <= tb[j + 1]):
             strip.append((a[i + 1], a[i], b[j]))
             i += 1
         else:
@@ -390,12 +420,22 @@ def _from_smallest(loop, t):
 def _closed(faces, rim) -> bool:
     """Whether every directed edge of ``faces`` has its twin once, the ``rim`` edges'
     twins being the strip's: a surface closed but for its rim, consistently wound."""
-    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]],
-                               rim[:, ::-1]])
+    a = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2], rim[:, 1]]).astype(np.int64)
+    b = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0], rim[:, 0]]).astype(np.int64)
     m = int(faces.max()) + 1
-    key = np.sort(directed[:, 0] * m + directed[:, 1])
-    twin = np.sort(directed[:, 1] * m + directed[:, 0])
-    return bool(np.all(np.diff(key) > 0) and np.array_equal(key, twin))
+    loop = a == b  # a degenerate edge is its own twin (it must be there once)
+    if loop.any():
+        if len(np.unique(a[loop])) != int(loop.sum()):
+            return False
+        a, b = a[~loop], b[~loop]
+    # one sort, not two: each undirected edge's key doubled, plus 1 for the edge that runs
+    # up (a < b); closed and consistently wound, the sorted keys come in pairs 2u, 2u + 1
+    key = np.sort((np.minimum(a, b) * m + np.maximum(a, b)) * 2 + (a < b))
+    if len(key) % 2:
+        return False
+    even, odd = key[0::2], key[1::2]
+    return bool(np.all(even % 2 == 0) and np.array_equal(odd, even + 1)
+                and np.all(even[1:] > odd[:-1]))
 
 
 __all__ = ["cut_plane", "detail_specs", "refined"]

@@ -3,7 +3,7 @@ import pytest
 
 import humevo
 from humevo.model import Model, load_designer_data, load_prototype_data
-from humevo.refine import cut_plane, detail_specs
+from humevo.refine import _closed, _cut, _walk, cut_plane, detail_specs
 from humevo.topology import pieces
 
 HEAD = {"name": "head", "cut": ["vc7", "skullbase", 0.5], "voxel": 0.003, "up_to": 0.006}
@@ -167,3 +167,44 @@ def test_a_fine_part_meshed_again_with_its_fingers_apart_is_stitched_in():
         rel = m.vertices - point
         hand = (rel @ normal > 0.01) & (np.linalg.norm(rel, axis=1) < 0.2)
         assert np.median(edge_lengths(m, hand)) < 0.0035
+
+
+def _step_by_step(a, ta, b, tb):
+    """The strip between two loops, one step at a time (what `refine._walk` does at
+    once when the angles are sorted)."""
+    strip, i, j = [], 0, 0
+    while i < len(a) - 1 or j < len(b) - 1:
+        if j == len(b) - 1 or (i < len(a) - 1 and ta[i + 1] <= tb[j + 1]):
+            strip.append((a[i + 1], a[i], b[j]))
+            i += 1
+        else:
+            strip.append((b[j], b[j + 1], a[i]))
+            j += 1
+    return np.array(strip).reshape(-1, 3)
+
+
+def test_the_strip_between_two_rims_is_the_step_by_step_walk():
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        na, nb = rng.integers(3, 30, size=2)
+        # angles rounded to few digits, so that ties between the rims occur
+        ta = np.sort(np.round(rng.uniform(0, 6.3, na + 1), 1 + k % 3))
+        tb = np.sort(np.round(rng.uniform(0, 6.3, nb + 1), 1 + k % 3))
+        if k % 4 == 0:
+            ta[-1] = ta[-2] - 0.05  # a rim that doubles back: not a merge of sorted angles
+        a, b = rng.permutation(50)[:na + 1], 50 + rng.permutation(50)[:nb + 1]
+        np.testing.assert_array_equal(_walk(a, ta, b, tb), _step_by_step(a, ta, b, tb))
+
+
+def test_closed_tells_a_surface_closed_but_for_its_rim():
+    m = humevo.mesh(humevo.default_genome(), prototype="paper")
+    v, f = np.asarray(m.vertices, np.float64), np.asarray(m.faces).astype(np.intp)
+    d = v[:, 1] - 1.2  # above a horizontal plane through the chest
+    _, faces, _, rim, _ = _cut(v, f, np.asarray(m.normals), d, d > 0)
+    assert _closed(faces, rim)
+    flipped = faces.copy()
+    flipped[7] = flipped[7, ::-1]
+    assert not _closed(flipped, rim)  # wound the wrong way
+    assert not _closed(faces[1:], rim)  # a hole
+    assert not _closed(np.concatenate([faces, faces[:1]]), rim)  # a face twice
+    assert not _closed(faces, rim[1:])  # a rim edge missing
