@@ -77,6 +77,7 @@ def main():
                        "speedup_at_least": 100},
         "prototypes": prototypes(population, default),
         "detailed_topology": topology_check(),
+        "detailed_population16_preview_stages": preview_stages(population),
     }
     print(json.dumps(result, indent=1))
 
@@ -128,6 +129,86 @@ def prototypes(population, default) -> dict:
                                                 "everything_blends": plain_cpu}
     out["paper_blend_graph_overhead_cpu"] = round(graph_cpu / plain_cpu - 1.0, 3)
     return out
+
+
+def preview_stages(population, repeat: int = 5) -> dict:
+    """Where the time of ``population`` (detailed, preview, rest pose) goes, stage by
+    stage as `humevo.mesher.mesh_figure` runs them: process CPU ms summed over the
+    figures, the smallest of ``repeat`` runs each. ``mend`` is the mender's second pass
+    (after a first mesh that is not one genus-0 piece: the groups set apart, meshed
+    again, specks dropped, handles cut); the time it is not spent for, the figure's
+    mirror half is joined (``mirror``). ``mended`` names the figures
+    that take it and the unpaired blend groups that touch in them (their neighbouring
+    inside samples are what `humevo.topology.separate` sets apart)."""
+    from humevo.body import _place
+    from humevo.field import grid_for as grid
+    from humevo.mesher import _cut_handles, _join_mirror, _march, _one_sphere, mesh_field
+    from humevo.topology import clear_specks, drop_specks, merged, separated_field, thin_boxes
+
+    model = humevo.load_model("detailed")
+    h = humevo.RESOLUTIONS["preview"]
+    best: dict[str, float] = {}
+    mended: dict[int, list[str]] = {}
+    for _ in range(repeat):
+        run = dict.fromkeys(("place", "sample", "specks", "march", "one_sphere", "mirror",
+                             "mend"), 0.0)
+        t = time.process_time()
+        bodies = _place(np.asarray(population), model)
+        run["place"] += time.process_time() - t
+        for i in range(len(population)):
+            t = time.process_time()
+            g = grid(bodies, i, h, half=bodies.symmetric)
+            parts: dict = {}
+            field = sample(bodies, i, g, parts)
+            t1 = time.process_time()
+            thin = thin_boxes(bodies, i, g)
+            clear_specks(field, merged(thin), bodies.iso_level)
+            t2 = time.process_time()
+            v, f, n = _march(field, g, bodies.iso_level, bodies.symmetric)
+            t3 = time.process_time()
+            ok = _one_sphere(v, f, bodies.symmetric)
+            t4 = time.process_time()
+            if ok:
+                _join_mirror(v, f, n)
+            else:  # mesh_figure's second pass
+                again = separated_field(bodies, field, parts)
+                m = mesh_field(again, g, bodies.iso_level, mirror=bodies.symmetric)
+                v, f, n = drop_specks(m.vertices, m.faces, m.normals)
+                handles = (2 - (len(v) - len(f) // 2)) // 2
+                if handles > 0:
+                    _cut_handles(bodies, again, thin, parts, g, (v, f, n), handles)
+                if i not in mended:
+                    mended[i] = _touching(bodies, model, field, parts)
+            t5 = time.process_time()
+            for key, dt in (("sample", t1 - t), ("specks", t2 - t1), ("march", t3 - t2),
+                            ("one_sphere", t4 - t3)):
+                run[key] += dt
+            run["mirror" if ok else "mend"] += t5 - t4
+        for key, dt in run.items():
+            best[key] = min(best.get(key, np.inf), dt)
+    out = {f"{key}_cpu_ms": round(1000 * dt, 2) for key, dt in best.items()}
+    out["mended"] = {str(i): pairs for i, pairs in sorted(mended.items())}
+    return out
+
+
+def _touching(bodies, model, field, parts) -> list[str]:
+    """The pairs of unpaired blend groups whose inside samples touch in a figure's
+    ``field`` (the samples the mender sets apart, and their neighbours' groups)."""
+    from humevo.field import _far_matrix
+    from humevo.topology import dominant_groups, separated_field
+
+    far = _far_matrix(bodies.cliques)
+    label = dominant_groups(parts, field.shape)
+    apart = np.argwhere(separated_field(bodies, field, parts) < field - 1e-4)
+    inside = field > bodies.iso_level
+    names = model.group_names
+    pairs = set()
+    for x, y, z in apart.tolist():
+        box = (slice(x - 1, x + 2), slice(y - 1, y + 2), slice(z - 1, z + 2))
+        for g in np.unique(label[box][inside[box]]).tolist():
+            if g >= 0 and far[label[x, y, z], g]:
+                pairs.add(" / ".join(sorted((names[label[x, y, z]], names[g]))))
+    return sorted(pairs)
 
 
 def topology_check(n: int = 25, seed: int = 0) -> dict:

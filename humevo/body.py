@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -154,6 +155,18 @@ def place(genomes, model: Model | None = None, *, prototype=None, pose=None) -> 
     return _place(arr, model, pose_quaternions(pose, model))
 
 
+def _keeps_symmetry(pose: np.ndarray, model: Model) -> bool:
+    """`humevo.poses.is_symmetric` of joint quaternions ``pose``, remembered for each pose
+    and model (every figure placed in a pose asks again)."""
+    q = np.ascontiguousarray(pose, dtype=np.float64)
+    return _symmetric_pose(q.tobytes(), q.shape, model)
+
+
+@lru_cache(maxsize=256)  # Model compares by identity
+def _symmetric_pose(data: bytes, shape: tuple, model: Model) -> bool:
+    return is_symmetric(np.frombuffer(data).reshape(shape), model)
+
+
 def _place(genomes: np.ndarray, model: Model, pose: np.ndarray | None = None) -> Bodies:
     """Place ``genomes`` (N, 96); ``pose`` is (S, 4) joint quaternions or None (rest)."""
     n = genomes.shape[0]
@@ -168,7 +181,7 @@ def _place(genomes: np.ndarray, model: Model, pose: np.ndarray | None = None) ->
     symmetric = model.is_symmetric
     if pose is not None:
         rot_joint = quat_to_matrix(pose)[None] @ rot_joint  # R of eq. (1): pose, then posture
-        symmetric = symmetric and is_symmetric(pose, model)
+        symmetric = symmetric and _keeps_symmetry(pose, model)
 
     S = model.n_segments
     rot = np.empty((n, S, 3, 3))

@@ -18,7 +18,7 @@ from __future__ import annotations
 import copy
 import json
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from importlib import resources
 
 import numpy as np
@@ -141,6 +141,23 @@ def _check(cond: bool, message: str) -> None:
         raise ValueError(message)
 
 
+@lru_cache(maxsize=64)  # Model compares by identity: one entry per model object
+def _symmetric(model) -> bool:
+    """`Model.is_symmetric`, worked out once per model (it walks every ball's name, and
+    every figure placed asks: a fifth of a coarse figure's meshing)."""
+    centre_seg = np.array([s == "center" for s in model.segment_side])
+    if np.any(model.joint_rest[centre_seg, 0] != 0.0):
+        return False
+    mirrored = {n[2:] for n in model.ball_names if n.startswith("r_")}
+    for b, name in enumerate(model.ball_names):
+        if name.startswith(("l_", "r_")) and name[2:] in mirrored:
+            continue
+        r = model.ball_rotation[b]
+        if model.ball_center[b, 0] != 0.0 or np.any(r[0, 1:] != 0) or np.any(r[1:, 0] != 0):
+            return False
+    return True
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Model:
     """Prototype geometry and designer matrices as read-only arrays.
@@ -216,17 +233,7 @@ class Model:
         X = 0 and their rotations do not mix X with Y or Z. Posture turns about X
         and keeps the symmetry.
         """
-        centre_seg = np.array([s == "center" for s in self.segment_side])
-        if np.any(self.joint_rest[centre_seg, 0] != 0.0):
-            return False
-        mirrored = {n[2:] for n in self.ball_names if n.startswith("r_")}
-        for b, name in enumerate(self.ball_names):
-            if name.startswith(("l_", "r_")) and name[2:] in mirrored:
-                continue
-            r = self.ball_rotation[b]
-            if self.ball_center[b, 0] != 0.0 or np.any(r[0, 1:] != 0) or np.any(r[1:, 0] != 0):
-                return False
-        return True
+        return _symmetric(self)
 
     @classmethod
     def from_data(cls, prototype: dict | None = None, designer: dict | None = None, *,

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from functools import cache
+from functools import cache, lru_cache
 from importlib import resources
 
 import numpy as np
@@ -237,8 +237,8 @@ def pose_quaternions(pose, model) -> np.ndarray:
     if pose is None:
         return out
     if isinstance(pose, str):
-        pose = _named(pose)
-    elif isinstance(pose, np.ndarray) or (isinstance(pose, (list, tuple)) and pose
+        return _named_quaternions(pose, model).copy()
+    if isinstance(pose, np.ndarray) or (isinstance(pose, (list, tuple)) and pose
                                           and not isinstance(pose[0], str)):
         return quat_normalize(check_array(pose, "pose", (s, 4)))  # a quaternion per segment
     if not isinstance(pose, Mapping):
@@ -251,6 +251,15 @@ def pose_quaternions(pose, model) -> np.ndarray:
                              f"{', '.join(model.joint_names)})")
         out[index[joint]] = rotation_quaternion(rot, name=f"pose[{joint!r}]")
     return out
+
+
+@lru_cache(maxsize=64)  # Model compares by identity
+def _named_quaternions(name: str, model) -> np.ndarray:
+    """`pose_quaternions` of a named pose, worked out once per model (every figure
+    meshed in a pose asks for it), read-only."""
+    q = pose_quaternions(_named(name), model)
+    q.flags.writeable = False
+    return q
 
 
 def pose_rotations(pose, model) -> np.ndarray:
