@@ -166,7 +166,8 @@ def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
     # the upper rim runs the other way: walk it backwards
     strip = _strip(np.array(rim0), np.array(rim1[::-1]) + len(low[0]),
                    np.concatenate([low[0], high[0]]), normal)
-    if strip is None:
+    if strip is None or not _fans(np.concatenate([low[1], high[1] + len(low[0]), strip]),
+                                  np.concatenate([rim0, np.array(rim1) + len(low[0])])):
         return None
     # what the region adds to the Euler characteristic (vertices less faces over 2): 0
     # for a disc put in for a disc, 2 for each handle of the body's mesh it takes away
@@ -175,6 +176,37 @@ def _part(verts, faces, normals, bodies, i, joint_names, spec, taken):
     if gain < 0 or gain % 4:
         return None
     return region, near, ids, low, high, strip, int(gain) // 2
+
+
+def _fans(faces, centres) -> bool:
+    """Whether the faces round each of ``centres`` make one fan, closed all the way
+    round: a surface there, not two that touch at the vertex. Rims whose angles round
+    the centre do not interleave (a cut that grazes the jaw folds its rim) make a strip
+    that shuts the body and the region off from each other: two closed pieces that
+    touch at a few rim vertices, which the Euler characteristic does not see."""
+    corner = np.isin(faces, centres)
+    rows, cols = np.nonzero(corner)
+    f = faces[rows]
+    centre = f[np.arange(len(rows)), cols]
+    # each face (x, y, z) gives its corner x the link edge y -> z (and so on round)
+    src = f[np.arange(len(rows)), (cols + 1) % 3]
+    dst = f[np.arange(len(rows)), (cols + 2) % 3]
+    order = np.argsort(centre, kind="stable")
+    centre, src, dst = centre[order], src[order], dst[order]
+    bounds = np.flatnonzero(np.diff(centre)) + 1
+    for s, d in zip(np.split(src, bounds), np.split(dst, bounds), strict=True):
+        step = dict(zip(s.tolist(), d.tolist(), strict=True))
+        if len(step) != len(s):
+            return False  # a link vertex with two successors
+        v, n = int(s[0]), 1
+        while step.get(v) != int(s[0]):
+            v = step.get(v)
+            n += 1
+            if v is None or n > len(s):
+                return False
+        if n != len(s):
+            return False  # more than one loop round the vertex
+    return True
 
 
 def _separated(bodies, field, groups):

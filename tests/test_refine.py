@@ -208,3 +208,16 @@ def test_closed_tells_a_surface_closed_but_for_its_rim():
     assert not _closed(faces[1:], rim)  # a hole
     assert not _closed(np.concatenate([faces, faces[:1]]), rim)  # a face twice
     assert not _closed(faces, rim[1:])  # a rim edge missing
+
+
+def test_a_stitch_that_would_shut_the_head_off_from_the_body_is_refused():
+    # these two random figures' head cuts fold their rims: stitched, the head and the
+    # body were two closed pieces touching at rim vertices (Euler characteristic 2, one
+    # piece by vertices); refused, the head keeps its coarse mesh and the body is one
+    import trimesh
+
+    genomes = humevo.random_genomes(8, rng=np.random.default_rng(11))[[4, 7]]
+    for m in humevo.mesh(genomes, prototype="detailed", resolution="export", pose="a-pose"):
+        surface = trimesh.Trimesh(m.vertices, m.faces, process=False)
+        assert len(surface.split(only_watertight=False)) == 1
+        assert surface.is_watertight and surface.euler_number == 2
