@@ -129,6 +129,15 @@ def segment_scales(low: np.ndarray, model: Model) -> np.ndarray:
     return out
 
 
+
+#: Eq. (11)'s scale attributes of the chest pair: each is the default plus one offset per
+#: deformation gene, and the offsets of two genes at 0 may add up past zero (the detailed
+#: designer's size and depth genes both thin the chest's depth: 1 - 0.6 - 0.4 = 0, a ball
+#: flattened to nothing, whose map has no inverse). A scale stays at or above this.
+MIN_CHEST_SCALE = 0.2
+_CHEST_SCALES = ("radius_scale", "width_scale", "depth_scale")
+
+
 def place(genomes, model: Model | None = None, *, prototype=None, pose=None) -> Bodies:
     """Place every metaball of every genome in world space.
 
@@ -216,6 +225,9 @@ def _place(genomes: np.ndarray, model: Model, pose: np.ndarray | None = None) ->
         model.chest_min, model.chest_max,
     )
     a = dict(zip(model.chest_attributes, np.moveaxis(attrs, -1, 0), strict=True))
+    for name in _CHEST_SCALES:  # several genes' offsets may add up past zero
+        if name in a:
+            a[name] = np.maximum(a[name], MIN_CHEST_SCALE)
     ones = np.ones(n)
     for side, b in zip((1.0, -1.0), model.chest_balls, strict=True):
         shape[:, b] *= a.get("radius_scale", ones)[:, None]

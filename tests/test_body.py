@@ -156,3 +156,15 @@ def test_high_level_genes_move_measurements_the_intended_way():
     assert hips[0] / shoulders[0] > 1.2 * hips[1] / shoulders[1]
     chest = _visible(fm, BALL["l_chest"], 2)
     assert chest[0] > 1.5 * chest[1]
+
+
+def test_chest_genes_that_thin_the_chest_together_never_flatten_it_to_nothing():
+    # the detailed designer's size and depth genes both thin the chest pair's depth; at 0
+    # each, their offsets added up to a depth scale of 0, a ball with no inverse map
+    # (humevo.mesh raised "Singular matrix" for 2 of 20 random genomes)
+    model = humevo.load_model("detailed")
+    flat = humevo.genome_from_mapping({"chest.size": 0.0, "chest.depth": 0.0})
+    bodies = humevo.place(flat, model=model)
+    assert np.isfinite(bodies.local_from_world).all()
+    m = humevo.mesh(flat, model=model)
+    assert len(m.vertices) - len(m.faces) // 2 == 2
