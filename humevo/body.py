@@ -129,7 +129,6 @@ def segment_scales(low: np.ndarray, model: Model) -> np.ndarray:
     return out
 
 
-
 #: Eq. (11)'s scale attributes of the chest pair: each is the default plus one offset per
 #: deformation gene, and the offsets of two genes at 0 may add up past zero (the detailed
 #: designer's size and depth genes both thin the chest's depth: 1 - 0.6 - 0.4 = 0, a ball

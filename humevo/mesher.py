@@ -356,10 +356,12 @@ def mesh_figure(bodies: Bodies, i: int, grid: Grid, field: np.ndarray, parts: di
     # finger's) is a piece of the whole grid as well: fewer boxes, and no speck missed
     clear_specks(field, merged(thin), bodies.iso_level)
     v, f, n = _march(field, grid, bodies.iso_level, bodies.symmetric)
-    if _one_sphere(v, f, bodies.symmetric):
-        return Mesh(*(_join_mirror(v, f, n) if bodies.symmetric else (v, f, n)))
-    if first is not None:
-        m = first(Mesh(*(_join_mirror(v, f, n) if bodies.symmetric else (v, f, n))))
+    sphere = _one_sphere(v, f, bodies.symmetric)
+    if sphere or first is not None:
+        whole = Mesh(*(_join_mirror(v, f, n) if bodies.symmetric else (v, f, n)))
+        if sphere:
+            return whole
+        m = first(whole)
         if m is not None:
             return m
     mended = separated_field(bodies, field, parts)

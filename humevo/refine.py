@@ -107,7 +107,7 @@ def refined(mesh, bodies, i: int, joint_names, specs: list[dict], *, sphere: boo
             euler += part[-1]
     if not parts or euler != 2:
         return None
-    out = _assemble(verts, faces, normals, parts)
+    out = _assemble(verts, faces, normals, parts, taken)
     if not sphere and pieces(out[1], len(out[0])) != 1:
         return None
     return out
@@ -239,9 +239,9 @@ def _fine_part(fine, point, normal, radius):
     return part
 
 
-def _assemble(verts, faces, normals, parts):
+def _assemble(verts, faces, normals, parts, taken):
     """The body's mesh with each part of `_part` in place of its region."""
-    kept = ~np.logical_or.reduce([p[0] for p in parts])
+    kept = ~taken  # every part's region
     near = np.logical_or.reduce([p[1] for p in parts])
     index = np.cumsum(kept) - 1  # old vertex -> its place among the kept ones
     out_v, out_n = [np.compress(kept, verts, axis=0)], [np.compress(kept, normals, axis=0)]
@@ -327,7 +327,7 @@ def _region(verts, faces, d, point, normal, radius):
 def _cut(verts, faces, normals, d, keep):
     """The ``keep`` vertices of a mesh, its triangles with vertices on both sides split
     where the plane crosses them (``d``: the vertices' signed distances from it; new
-    vertices on the plane, normals interpolated), as ``(vertices, faces, normals, rim)``:
+    vertices on the plane, normals interpolated), as ``(vertices, faces, normals, rim, source)``:
     ``rim`` holds the cut's edges on the plane, each in the direction its face runs
     along it; and ``source``, each vertex's index in ``verts`` (-1 for the new ones).
     Every edge from a kept vertex to one not kept must cross the plane."""

@@ -234,11 +234,12 @@ class _Cell:
         self.texture = _TextTexture(string=str(index), color=LABEL_COLOR, size=64,
                                       squareTexture=False, minFilter="LinearFilter",
                                       generateMipmaps=False)
+        label_scale = _label_scale(str(index))
         self.label = _Sprite(
             material=p3.SpriteMaterial(map=self.texture, transparent=True, depthTest=False),
             position=(0.0, LABEL_Y, 0.0),
-            scale=_label_scale(str(index)),
-            matrix=three_matrix((0.0, LABEL_Y, 0.0), (0, 0, 0, 1), _label_scale(str(index))),
+            scale=label_scale,
+            matrix=three_matrix((0.0, LABEL_Y, 0.0), (0, 0, 0, 1), label_scale),
             name=f"label{index}",
         )
         position = tuple(float(v) for v in position)
