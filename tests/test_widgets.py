@@ -597,29 +597,3 @@ def test_a_pick_is_answered_before_the_picker_is_cleared_and_is_not_echoed():
     assert seen == [(1, view._cells[1].mesh)] and view.picker.object is None
     for name in ("object", "point", "face", "distance", "picked", "modifiers"):
         assert view.picker.trait_metadata(name, "echo_update") is False
-
-
-def test_cells_are_made_in_place_with_the_matrices_the_browser_derives():
-    # A model moved after it was made, or made with another matrix than the one three.js
-    # computes from its placement, sends that matrix back (and the kernel answers with
-    # two status messages): 96 cells made that way sent some 300 messages at the start.
-    from humevo.widgets._cell import three_euler, three_matrix
-
-    yaw = 0.4
-    q = (0.0, np.sin(yaw / 2), 0.0, np.cos(yaw / 2))
-    m = np.array(three_matrix((1.0, 2.0, 3.0), q, (2.0, 2.0, 2.0))).reshape(4, 4).T
-    c, s = np.cos(yaw), np.sin(yaw)
-    np.testing.assert_allclose(m[:3, :3], 2.0 * np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
-                               atol=1e-12)
-    np.testing.assert_array_equal(m[:3, 3], [1.0, 2.0, 3.0])
-    x, y, z, order = three_euler(q)
-    assert order == "XYZ" and y == pytest.approx(yaw) and x == 0 and z == 0
-
-    evo = Evolver(population=12, seed=3)
-    view = evo.view
-    for i, cell in enumerate(view._cells):
-        group, mesh, label = cell.group, cell.mesh, cell.label
-        assert tuple(group.position) == tuple(view.layout.positions[view.order.index(i)])
-        for part in (group, mesh, label):
-            assert tuple(part.matrix) == three_matrix(part.position, part.quaternion, part.scale)
-        assert tuple(mesh.rotation) == three_euler(mesh.quaternion)

@@ -9,7 +9,7 @@ import pythreejs as p3
 from pythreejs.traits import Euler, Matrix4, Vector3, Vector4
 from traitlets import CInt, List
 
-from ._buffers import BOX_CENTRE_Y, BOX_HALF, SPIN_LEVEL, FigureBuffers, quantize, spin_index
+from ._buffers import SPIN_LEVEL, FigureBuffers, quantize, spin_index
 
 STATES = ("normal", "selected", "rejected", "editing")
 #: Body colour per state: the body keeps its skin shading when selected; a rejected one
@@ -117,8 +117,7 @@ def _quiet(cls, *extra):
         "scale": quiet(Vector3(default_value=[1, 1, 1])),
         "matrix": quiet(Matrix4(default_value=_IDENTITY)),
     }
-    # a text texture's canvas, built as the browser makes it, is upload (version) 1
-    extras = {"morphTargetInfluences": lambda: List(), "version": lambda: CInt(1)}
+    extras = {"morphTargetInfluences": lambda: List(), "version": lambda: CInt(0)}
     traits.update({name: quiet(extras[name]()) for name in extra})
     if "version" in extra:  # a texture: no placement
         traits = {"version": traits["version"]}
@@ -131,41 +130,9 @@ _Sprite = _quiet(p3.Sprite)
 _TextTexture = _quiet(p3.TextTexture, "version")
 
 
-#: Where an empty cell's mesh stands (it draws nothing until its figure arrives): the
-#: placement of every figure in the shared quantization box, so that most figures, when
-#: they arrive, change nothing of it.
+#: Where an empty cell's mesh stands (it draws nothing until its figure arrives).
 _EMPTY = FigureBuffers(np.zeros((1, 3), np.int16), np.zeros((1, 3), np.int8),
-                       np.zeros(3, np.uint16), BOX_HALF / 32767, (0.0, BOX_CENTRE_Y, 0.0), 0)
-
-
-def three_matrix(position, quaternion, scale) -> tuple:
-    """``Matrix4.compose`` of three.js r97, operation for operation (column-major).
-
-    A model made with the matrix the browser will compute from its placement has nothing
-    to send back; with any other (the default identity), the browser sends its matrix,
-    and the kernel answers with two status messages, for every object it makes.
-    """
-    x, y, z, w = (float(v) for v in quaternion)
-    sx, sy, sz = (float(v) for v in scale)
-    x2, y2, z2 = x + x, y + y, z + z
-    xx, xy, xz = x * x2, x * y2, x * z2
-    yy, yz, zz = y * y2, y * z2, z * z2
-    wx, wy, wz = w * x2, w * y2, w * z2
-    px, py, pz = (float(v) for v in position)
-    return ((1 - (yy + zz)) * sx, (xy + wz) * sx, (xz - wy) * sx, 0.0,
-            (xy - wz) * sy, (1 - (xx + zz)) * sy, (yz + wx) * sy, 0.0,
-            (xz + wy) * sz, (yz - wx) * sz, (1 - (xx + yy)) * sz, 0.0,
-            px, py, pz, 1.0)
-
-
-def three_euler(quaternion) -> tuple:
-    """The XYZ Euler angles three.js r97 derives from ``quaternion`` (``setFromQuaternion``)."""
-    te = three_matrix((0, 0, 0), quaternion, (1, 1, 1))
-    m11, m12, m13, m22, m23, m32, m33 = te[0], te[4], te[8], te[5], te[9], te[6], te[10]
-    y = math.asin(max(-1.0, min(1.0, m13)))
-    if abs(m13) < 0.99999:
-        return (math.atan2(-m23, m33), y, math.atan2(-m12, m11), "XYZ")
-    return (math.atan2(m32, m22), y, 0.0, "XYZ")
+                       np.zeros(3, np.uint16), 1.0, (0.0, 0.0, 0.0), 0)
 
 
 class _Cell:
@@ -174,11 +141,9 @@ class _Cell:
 
     def __init__(self, index: int, buffers: FigureBuffers | None, materials: dict,
                  ring_geometry, ring_materials, outlines: dict, no_geometry=None,
-                 spin_materials: dict | None = None, registry: dict | None = None,
-                 position=(0.0, 0.0, 0.0), yaw: float = 0.0):
+                 spin_materials: dict | None = None, registry: dict | None = None):
         b = _EMPTY if buffers is None else buffers
         self.index = index
-        self.yaw = float(yaw)
         #: model id -> cell index of every part a click can hit (the view's picking map)
         self._registry = {} if registry is None else registry
         # Until its figure arrives the cell holds ``no_geometry`` (shared by every cell);
@@ -209,19 +174,14 @@ class _Cell:
         # change in the browser.
         self._spin_materials = spin_materials or materials
         self.spin = None
-        # Made where _place puts it, with the matrix and angles the browser derives from
-        # that (see three_matrix), so the browser sends none of them back.
-        placement = self._placement(b)
         self.mesh = _Mesh(
             geometry=self._no_geometry,
             material=materials["normal"],
             name=f"figure{index}",
+            position=b.offset,
+            scale=(b.scale,) * 3,
             visible=False,
             children=[self.outline],
-            rotation=three_euler(placement["quaternion"]),
-            matrix=three_matrix(placement["position"], placement["quaternion"],
-                                placement["scale"]),
-            **placement,
         )
         # The floor disc of an edited figure, made when the figure is first edited: the
         # browser makes every model it is sent before it draws any, and each mesh it
@@ -239,18 +199,15 @@ class _Cell:
             material=p3.SpriteMaterial(map=self.texture, transparent=True, depthTest=False),
             position=(0.0, LABEL_Y, 0.0),
             scale=label_scale,
-            matrix=three_matrix((0.0, LABEL_Y, 0.0), (0, 0, 0, 1), label_scale),
             name=f"label{index}",
         )
-        position = tuple(float(v) for v in position)
-        self.group = _Group(name=f"cell{index}", children=[self.mesh, self.label],
-                            position=position,
-                            matrix=three_matrix(position, (0, 0, 0, 1), (1, 1, 1)))
+        self.group = _Group(name=f"cell{index}", children=[self.mesh, self.label])
         for part in (self.mesh, self.outline, self.label):
             self._registry[part.model_id] = index
         self.state = "normal"
         self.edited = False
         self.text = str(index)
+        self.yaw = 0.0
         if buffers is not None:
             self.set_buffers(buffers)
 
@@ -271,21 +228,17 @@ class _Cell:
                 self.outline.material = material
                 self.outline.visible = True
 
-    def _placement(self, b: FigureBuffers) -> dict:
+    def _place(self, visible: bool | None = None, geometry=None) -> None:
         # world = R_y(yaw) (offset + scale * position): the figure turns about its own axis
+        b = _EMPTY if self.buffers is None else self.buffers
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         ox, oy, oz = b.offset
-        return {"position": (c * ox + s * oz, oy, -s * ox + c * oz),
-                "quaternion": (0.0, math.sin(self.yaw / 2), 0.0, math.cos(self.yaw / 2)),
-                "scale": (b.scale,) * 3}
-
-    def _place(self, visible: bool | None = None, geometry=None) -> None:
-        placement = self._placement(_EMPTY if self.buffers is None else self.buffers)
         with self.mesh.hold_sync():  # one message (the outline, a child, follows)
             if geometry is not None:
                 self.mesh.geometry = geometry
-            for name, value in placement.items():
-                setattr(self.mesh, name, value)
+            self.mesh.position = (c * ox + s * oz, oy, -s * ox + c * oz)
+            self.mesh.quaternion = (0.0, math.sin(self.yaw / 2), 0.0, math.cos(self.yaw / 2))
+            self.mesh.scale = (b.scale,) * 3
             if visible is not None:
                 self.mesh.visible = visible
 

@@ -236,17 +236,16 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
         n = int(n)
         old = len(self._cells)
         early = first is not None and n - old > FIRST_CELLS
-        relayout = early or n != self._count
-        if relayout:  # new cells are made where the layout puts them (see _make_cells)
-            self._count = n
-            self._order = list(range(n))
-            self.layout = grid_layout(n, self.width / self.height, self._cell_width)
         if early:
             self._make_cells(old + FIRST_CELLS)
+            self._count = n
+            self._order = list(range(n))
             self._relayout()
             first(len(self._cells))
         self._make_cells(n)
-        if relayout:
+        if early or n != self._count:
+            self._count = n
+            self._order = list(range(n))
             self._relayout()
         if n > old and self.action is not None:  # else made when the figures first turn
             self._rebuild_animation()
@@ -254,18 +253,10 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
     def _make_cells(self, n: int) -> None:
         """Make cells up to ``n`` (none are removed) and put them in the scene."""
         old = len(self._cells)
-        slot = {figure: k for k, figure in enumerate(self._order)}
         for i in range(old, n):
-            # made in place: moved after it was made, a cell's group and mesh each send
-            # the kernel their matrix back (see _cell.three_matrix)
-            position, yaw = (0.0, 0.0, 0.0), 0.0
-            if self.layout is not None and i in slot and slot[i] < len(self.layout.positions):
-                position = self.layout.positions[slot[i]]
-                yaw = self._yaw(position)
             self._cells.append(_Cell(i, None, self._materials, self._ring_geometry,
                                      self._ring_materials, self._outlines, self._no_geometry,
-                                     self._spin_materials, registry=self._by_model,
-                                     position=position, yaw=yaw))
+                                     self._spin_materials, registry=self._by_model))
         if n > old:
             self.root.children = tuple(c.group for c in self._cells)
 
