@@ -161,7 +161,6 @@ def test_population_size_change_resizes_the_view(evo, size):
     visible = [cell.visible for cell in evo.view.root.children]
     assert visible[:size] == [True] * size and not any(visible[size:])
     # Every cell spins: one keyframe track per cell, aimed at that cell's group by name.
-    evo.view.spin()
     tracks = evo.view.action.clip.tracks
     assert {t.name for t in tracks[:size]} == {f"cell{i}.quaternion" for i in range(size)}
 
@@ -183,11 +182,7 @@ def test_unchanged_figures_are_not_resent(evo):
 
 
 def test_rotation_is_linked_in_the_browser(evo):
-    # made when the figures first turn: until then the browser makes none of its models
-    assert evo.view.action is None and evo.view._time_links == []
-    evo.frame.value = 2
     links = evo.view._time_links
-    assert evo.view.action.time == 2.0  # it starts at the slider's frame
     assert links and all(type(link).__name__ == "Link" for link in links)
     assert evo.view._time_links[0].target == (evo.view.action, "time")
     clip = evo.view.action.clip
@@ -199,9 +194,9 @@ def test_rotation_is_linked_in_the_browser(evo):
 
 
 def test_spin_runs_on_the_browser_clock_and_stops_where_it_is(evo):
-    assert evo.view.action is None and not evo.view.spinning
-    evo.play.value = True  # the Spin button
     action = evo.view.action
+    assert action.timeScale == 0.0 and not evo.view.spinning
+    evo.play.value = True  # the Spin button
     assert action.timeScale == _three.SPIN_FPS and evo.view.spinning_on_clock
     assert evo.view.spinning and evo.view._playing  # the lighter figures, the render loop on
     evo.settings_panel.population_input.value = 9
@@ -286,7 +281,6 @@ def test_a_replaced_spin_animation_closes_after_the_browser_had_time_to_make_it(
     async def grow():
         view = _three.PopulationView(width=400, height=300)
         view.set_figures([arrays, arrays])
-        view.start_animation()
         first = (view.action, view._mixer, view.action.clip)
         view.resize(3)
         still_open = all(w.comm is not None for w in first)
@@ -304,8 +298,6 @@ def test_figure_updates_stay_local_in_the_scene_graph():
     arrays = _three.figure_arrays(sphere.vertices, sphere.faces, sphere.vertex_normals)
     view = _three.PopulationView(width=400, height=300)
     view.set_figures([arrays, arrays])
-    view.start_animation()
-    view.set_spinning(False)
     first_action, first_mixer = view.action, view._mixer
     view.resize(3)  # more cells: a new spin animation; the old one is closed
     assert first_action.comm is None and first_mixer.comm is None

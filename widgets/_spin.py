@@ -25,13 +25,6 @@ class _SpinMixin:
     kernel starts the browser's render loop when the spin moves and pauses it when still.
     It uses the view's cells and root group, which ``PopulationView.__init__`` makes."""
 
-    def _ensure_animation(self) -> None:
-        # The animation (a keyframe track a cell, a clip, a mixer, an action) is made when
-        # the figures first turn: until then the browser neither makes its models before
-        # the first figures nor relays every change of the population to the action.
-        if self.action is None and self._cells:
-            self._rebuild_animation()
-
     def link_frame(self, source) -> None:
         """``jslink`` an integer widget (frame 1..FRAMES) to the spin of every figure."""
         self._time_sources.append(source)
@@ -46,8 +39,6 @@ class _SpinMixin:
         stops it. Moving a frame slider afterwards turns the figures to its frame again.
         """
         self._spin_on = bool(on)
-        if self._spin_on:
-            self._ensure_animation()
         if self.action is None:
             return
         self.action.timeScale = SPIN_FPS if self._spin_on else 0.0
@@ -68,7 +59,6 @@ class _SpinMixin:
         # the rotation starts moving and pauses it once the rotation has been still for
         # IDLE_S (the loop redraws every frame, a whole CPU core on software WebGL).
         self._frame_changed_at = time.monotonic()
-        self._ensure_animation()
         if not self._playing and self.action is not None:
             self.start_animation()
         self._schedule_idle_check(IDLE_S)
@@ -93,7 +83,6 @@ class _SpinMixin:
 
     def start_animation(self) -> None:
         """Start the browser-side loop that applies the animation time to the figures."""
-        self._ensure_animation()
         if self.action is not None:
             self.set_spinning(True)
             self.action.play()

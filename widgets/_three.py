@@ -96,8 +96,7 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
     Each figure update is a new geometry with new buffer attributes (made once, never
     changed, so the browser sends nothing back for them) that the cell's mesh then holds;
     the models it replaced close with the cell's next update. Rotation is an
-    ``AnimationAction`` over one ``QuaternionKeyframeTrack`` per cell, made when the
-    figures first turn (Spin, a frame slider, :meth:`start_animation`); its ``time`` is
+    ``AnimationAction`` over one ``QuaternionKeyframeTrack`` per cell; its ``time`` is
     ``jslink``-ed to a frame slider so turning runs in the browser without kernel round
     trips.
     """
@@ -247,7 +246,7 @@ class PopulationView(_MarksMixin, _CameraMixin, _SpinMixin):
             self._count = n
             self._order = list(range(n))
             self._relayout()
-        if n > old and self.action is not None:  # else made when the figures first turn
+        if n > old:
             self._rebuild_animation()
 
     def _make_cells(self, n: int) -> None:
